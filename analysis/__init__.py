@@ -1,0 +1,1 @@
+"""From result records to numbers and pictures: summaries, statistics, plots, reports."""

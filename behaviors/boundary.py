@@ -1,0 +1,75 @@
+"""The loop-function boundary rule: reflection with the original's heading law (ref. 4.6).
+
+Ground robots have no boundary sensor. After the controllers, every robot whose origin
+is beyond an edge (checked in the priority south, west, north, east) gets a new yaw that
+points back inside; its position is unchanged. Two integer draws per reflection,
+v in {0, 1} and k in {0..179}, give a = 2 atan(k / 180): headings are about twice as
+dense near the inward normal as near grazing.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def reflection_yaw(edge: str, v: int, k: int) -> float:
+    """New yaw (rad) after crossing ``edge`` (south, west, north, east) with draws v, k.
+
+    Examples
+    --------
+    >>> round(math.degrees(reflection_yaw("south", 1, 0)), 6)
+    0.0
+    >>> round(math.degrees(reflection_yaw("west", 0, 90)), 3)
+    53.13
+    """
+    a = 2.0 * math.atan(k / 180.0)
+    if edge == "south":
+        return math.pi - a if v == 0 else a
+    if edge == "west":
+        return a if v == 0 else -a
+    if edge == "north":
+        return -(math.pi - a) if v == 0 else -a
+    if edge == "east":
+        return math.pi - a if v == 0 else math.pi + a
+    raise ValueError(edge)
+
+
+def crossed_edge(x: float, y: float, half_w: float, half_h: float) -> str | None:
+    """Which edge a point is beyond, in the original's priority order, or None."""
+    if y < -half_h:
+        return "south"
+    if x < -half_w:
+        return "west"
+    if y > half_h:
+        return "north"
+    if x > half_w:
+        return "east"
+    return None
+
+
+def reflect(pos: np.ndarray, yaw: np.ndarray, skip: np.ndarray, half_w: float, half_h: float,
+            rng: np.random.Generator, only: np.ndarray | None = None,
+            south_allowed: np.ndarray | None = None) -> int:
+    """Apply the boundary rule to every robot (in place); returns how many were turned.
+
+    ``skip`` marks robots the rule ignores (failed ones). ``only`` restricts the rule to a
+    subset; ``south_allowed`` marks robots the south edge does not reflect (the formations'
+    end-of-sweep exception).
+    """
+    out = (np.abs(pos[:, 0]) > half_w) | (np.abs(pos[:, 1]) > half_h)
+    out &= ~skip
+    if only is not None:
+        out &= only
+    turned = 0
+    for k in np.flatnonzero(out).tolist():
+        edge = crossed_edge(pos[k, 0], pos[k, 1], half_w, half_h)
+        if edge == "south" and south_allowed is not None and south_allowed[k]:
+            continue
+        v = int(rng.integers(2))
+        kk = int(rng.integers(180))
+        th = reflection_yaw(edge, v, kk)
+        yaw[k] = math.atan2(math.sin(th), math.cos(th))
+        turned += 1
+    return turned

@@ -1,0 +1,177 @@
+"""Differential-drive kinematics and non-penetrating contact (reference 4.1, 4.7).
+
+Wheel commands are (L, R) in rad/s; with a 1 cm wheel radius and a 3 cm axle track the
+body moves at v = 0.01 (L + R) / 2 m/s and turns at w = 0.01 (R - L) / 0.03 rad/s. The
+wheels reach the commanded speed within the tick (the original's joints saturate in a few
+ticks; see docs/model.md). Motion over a tick is integrated exactly along the arc.
+
+After integration, contacts are resolved by projection: a robot that overlaps a box or
+another robot is pushed out along the contact normal. Failed (pinned) robots never move
+and act like obstacles. Obstacles are static (docs/model.md explains the choice).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .spatial import robot_grid
+
+TICKS_PER_SECOND = 25
+DT = 1.0 / TICKS_PER_SECOND
+WHEEL_RADIUS = 0.01
+AXLE_TRACK = 0.03
+ROBOT_RADIUS = 0.025
+CONTACT_ITERATIONS = 4
+
+
+def body_velocity(left: float, right: float) -> tuple[float, float]:
+    """(v m/s, w rad/s) of wheel command (L, R) rad/s.
+
+    Examples
+    --------
+    >>> body_velocity(7, 7)
+    (0.07, 0.0)
+    """
+    return WHEEL_RADIUS * (left + right) / 2, WHEEL_RADIUS * (right - left) / AXLE_TRACK
+
+
+@njit(cache=True)
+def integrate(pos, yaw, wheels, frozen, dt):
+    """Advance every non-frozen robot along its arc for one tick (in place)."""
+    for k in range(pos.shape[0]):
+        if frozen[k]:
+            continue
+        v = WHEEL_RADIUS * (wheels[k, 0] + wheels[k, 1]) * 0.5
+        w = WHEEL_RADIUS * (wheels[k, 1] - wheels[k, 0]) / AXLE_TRACK
+        th = yaw[k]
+        if abs(w) > 1e-9:
+            th2 = th + w * dt
+            pos[k, 0] += v / w * (math.sin(th2) - math.sin(th))
+            pos[k, 1] -= v / w * (math.cos(th2) - math.cos(th))
+        else:
+            th2 = th
+            pos[k, 0] += v * dt * math.cos(th)
+            pos[k, 1] += v * dt * math.sin(th)
+        # keep yaw in (-pi, pi]
+        yaw[k] = math.atan2(math.sin(th2), math.cos(th2))
+
+
+@njit(cache=True)
+def _push_out_of_box(px, py, ox, oy, c, s, half, radius):
+    """Displacement that moves a circle at (px, py) out of a box; (0, 0) if clear."""
+    dx, dy = px - ox, py - oy
+    lx, ly = c * dx + s * dy, -s * dx + c * dy
+    qx = min(max(lx, -half), half)
+    qy = min(max(ly, -half), half)
+    ex, ey = lx - qx, ly - qy
+    d2 = ex * ex + ey * ey
+    if d2 >= radius * radius:
+        return 0.0, 0.0
+    if d2 > 1e-18:
+        d = math.sqrt(d2)
+        m = (radius - d) / d
+        mx, my = ex * m, ey * m
+    else:  # centre inside the box: leave through the nearest face
+        if half - abs(lx) < half - abs(ly):
+            mx, my = math.copysign(half + radius, lx) - lx, 0.0
+        else:
+            mx, my = 0.0, math.copysign(half + radius, ly) - ly
+    return c * mx - s * my, s * mx + c * my
+
+
+@njit(cache=True)
+def resolve_contacts(pos, frozen, radius, ox, oy, oc, osn, gx0, gy0, gnx, gny, gcell, gstart,
+                     gitems, half, iterations):
+    """Project robots out of each other and out of the boxes (in place).
+
+    Returns the largest remaining penetration depth (m), for the invariant checks.
+    """
+    n = pos.shape[0]
+    brute = n <= 48
+    if not brute:
+        x0, y0, nx, ny, start, order = robot_grid(pos, 2.2 * radius)
+    for _ in range(iterations):
+        # robot-robot
+        for a in range(n):
+            if brute:
+                for b in range(a + 1, n):
+                    _separate(pos, frozen, a, b, radius)
+            else:
+                ci = int((pos[a, 0] - x0) / (2.2 * radius))
+                cj = int((pos[a, 1] - y0) / (2.2 * radius))
+                for dj in range(-1, 2):
+                    for di in range(-1, 2):
+                        i, j = ci + di, cj + dj
+                        if i < 0 or j < 0 or i >= nx or j >= ny:
+                            continue
+                        c = j * nx + i
+                        for q in range(start[c], start[c + 1]):
+                            b = order[q]
+                            if b > a:
+                                _separate(pos, frozen, a, b, radius)
+        # robot-box (last, so obstacles win over robot pushes)
+        for a in range(n):
+            if frozen[a]:
+                continue
+            i = int(math.floor((pos[a, 0] - gx0) / gcell))
+            j = int(math.floor((pos[a, 1] - gy0) / gcell))
+            if i < 0 or j < 0 or i >= gnx or j >= gny:
+                continue
+            c = j * gnx + i
+            for q in range(gstart[c], gstart[c + 1]):
+                k = gitems[q]
+                mx, my = _push_out_of_box(pos[a, 0], pos[a, 1], ox[k], oy[k], oc[k], osn[k],
+                                          half, radius)
+                pos[a, 0] += mx
+                pos[a, 1] += my
+    return max_penetration(pos, radius, ox, oy, oc, osn, gx0, gy0, gnx, gny, gcell, gstart,
+                           gitems, half)
+
+
+@njit(cache=True)
+def _separate(pos, frozen, a, b, radius):
+    dx = pos[b, 0] - pos[a, 0]
+    dy = pos[b, 1] - pos[a, 1]
+    d2 = dx * dx + dy * dy
+    lim = 2.0 * radius
+    if d2 >= lim * lim:
+        return
+    if frozen[a] and frozen[b]:
+        return
+    d = math.sqrt(d2)
+    if d < 1e-12:
+        dx, dy, d = 1.0, 0.0, 1.0  # coincident centres: separate along +x
+    over = lim - d
+    ux, uy = dx / d, dy / d
+    if frozen[a]:
+        wa, wb = 0.0, 1.0
+    elif frozen[b]:
+        wa, wb = 1.0, 0.0
+    else:
+        wa, wb = 0.5, 0.5
+    pos[a, 0] -= ux * over * wa
+    pos[a, 1] -= uy * over * wa
+    pos[b, 0] += ux * over * wb
+    pos[b, 1] += uy * over * wb
+
+
+@njit(cache=True)
+def max_penetration(pos, radius, ox, oy, oc, osn, gx0, gy0, gnx, gny, gcell, gstart, gitems,
+                    half):
+    """Largest overlap depth of any robot with a box (m)."""
+    worst = 0.0
+    for a in range(pos.shape[0]):
+        i = int(math.floor((pos[a, 0] - gx0) / gcell))
+        j = int(math.floor((pos[a, 1] - gy0) / gcell))
+        if i < 0 or j < 0 or i >= gnx or j >= gny:
+            continue
+        c = j * gnx + i
+        for q in range(gstart[c], gstart[c + 1]):
+            k = gitems[q]
+            mx, my = _push_out_of_box(pos[a, 0], pos[a, 1], ox[k], oy[k], oc[k], osn[k],
+                                      half, radius)
+            worst = max(worst, math.sqrt(mx * mx + my * my))
+    return worst

@@ -1,0 +1,47 @@
+"""Star topology: one hub linked to every child (centralized formation, predetermined)."""
+
+from __future__ import annotations
+
+import networkx as nx
+
+
+class Star:
+    """A hub and its children; links exist only between the hub and a live child.
+
+    Examples
+    --------
+    >>> s = Star("u0", ["r0", "r1"])
+    >>> s.has_link("u0", "r1"), s.has_link("r0", "r1")
+    (True, False)
+    >>> sorted(s.graph().edges())
+    [('u0', 'r0'), ('u0', 'r1')]
+    """
+
+    def __init__(self, hub: str, children: list[str]):
+        self.hub = hub
+        self.children = list(children)
+        self.members = set(children)
+        self.dead: set[str] = set()
+
+    def has_link(self, a: str, b: str) -> bool:
+        """Whether a message from ``a`` to ``b`` has a link to travel on."""
+        if a in self.dead or b in self.dead:
+            return False
+        return (a == self.hub and b in self.members) or (b == self.hub and a in self.members)
+
+    def remove(self, node: str) -> None:
+        """A failed node leaves the star."""
+        self.dead.add(node)
+
+    def graph(self, positions: dict[str, tuple[float, float]] | None = None) -> nx.Graph:
+        """The star as a networkx graph with node roles (hub, robot) and edge kind ``star``."""
+        g = nx.Graph()
+        alive = self.hub not in self.dead
+        g.add_node(self.hub, role="hub", failed=not alive)
+        for c in self.children:
+            g.add_node(c, role="robot", failed=c in self.dead)
+            if alive and c not in self.dead:
+                g.add_edge(self.hub, c, kind="star")
+        if positions:
+            nx.set_node_attributes(g, {n: positions[n] for n in g if n in positions}, "pos")
+        return g
