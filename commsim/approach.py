@@ -56,7 +56,12 @@ class Approach:
         raise NotImplementedError
 
     def setup(self) -> None:
-        """Build controllers, topology and radio ranges once the world exists."""
+        """Build controllers, topology and radio ranges once the world exists.
+
+        Set ``self.sim.network.link`` to the topology's ``has_link(sender, receiver)`` and
+        ``self.sim.radio_ranges[node]`` where a node's range differs from 1.5 m. Ground
+        robots are nodes ``r0..r{N-1}``, UAVs ``u0..u{M-1}``.
+        """
 
     def control(self, tick: int) -> None:
         """Step 5: every controller's step (reads sensors and inboxes, sets commands)."""
@@ -70,5 +75,27 @@ class Approach:
         raise NotImplementedError
 
     def extra_results(self) -> dict[str, Any]:
-        """Approach-specific numbers for the trial summary."""
+        """Approach-specific numbers for the trial summary (flat, JSON-serialisable)."""
         return {}
+
+    # ------------------------------------------------------------- topology and faults
+    def topology_graph(self):
+        """The communication graph now: a networkx Graph whose nodes carry ``role``
+        (brain, inner, hub, beacon, robot), ``pos`` (x, y) and ``failed``, and whose edges
+        carry ``kind`` (star, tree, beacon, uav). Approaches without a network return a
+        graph of robots only."""
+        import networkx as nx
+
+        g = nx.Graph()
+        r = self.sim.world.robots
+        for k in range(len(r)):
+            g.add_node(f"r{k}", role="robot", pos=tuple(r.pos[k]), failed=bool(r.failed[k]))
+        return g
+
+    def uav_for_role(self, role: str) -> str | None:
+        """Node id of the UAV that currently has ``role`` (brain, inner, hub, beacon), or
+        None when this approach has no such UAV."""
+        return None
+
+    def on_uav_failure(self, node: str) -> None:
+        """React to UAV ``node`` failing (it has already stopped moving and talking)."""
