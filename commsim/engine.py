@@ -55,6 +55,8 @@ class Simulation:
         self.tick = 0
         self.failed_ground: list[int] = []
         self.events: list[tuple[int, str]] = []
+        self.observers: list = []
+        """Callables ``f(sim)`` run at the end of every tick (tracing, snapshots, checks)."""
         self.approach.setup()
         self._schedule_faults()
 
@@ -125,6 +127,8 @@ class Simulation:
             app.control(tick)
             net.end_tick(tick)
             app.post_step(tick)
+            for observe in self.observers:
+                observe(self)
             if tick > self.warmup:
                 rec.record(world.robots.pos)
                 if app.finished(rec.steps) or tick >= limit:
