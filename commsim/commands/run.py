@@ -89,6 +89,6 @@ def format_summary(s: dict) -> str:
              f"  sweep time   T      {s['T']:7d} ticks ({s['T'] / 25:.1f} s simulated)",
              f"  messages            {s['msgs_sent']} sent, {s['msgs_delivered']} delivered, "
              f"{s['msgs_dropped']} dropped",
-             f"  wall time           {s['wall_s']:.2f} s ({s['ticks'] / max(s['wall_s'], 1e-9):,.0f}"
-             f" ticks/s)"]
+             f"  wall time           {s['wall_s']:.2f} s "
+             f"({s['ticks'] / max(s['wall_s'], 1e-9):,.0f} ticks/s)"]
     return "\n".join(lines)
