@@ -1,0 +1,325 @@
+"""Decentralized with beacons (reference 5.2): random billiards plus static beacon UAVs.
+
+Beacon UAVs hover at a fixed pose (body z = 0.3 m, the 75 px beacon camera). Each tick a
+live beacon counts the robot tags it detects; if the count exceeds the threshold (25 % of
+the robots, the original's hard-coded ``> 2`` at N = 8) it sends one ``drive`` message to
+every robot it sees, carrying the tag centre and the midpoint of the tag's front edge in
+pixels of its image (image-centred, code-x along body +x, code-y along body +y).
+
+A ground robot runs rule set RW (as in random billiards) except in a tick in which a
+``drive`` message arrived and the beacon's nadir (the image centre) lies within 90 deg
+of the robot's heading, both read from the last message's payload: then, unless an RW
+sensor fires, it turns with (-4.5, 7) or (7, -4.5) according to its ``turn_dir``, drawn
+at its first step and flipped every k1 = 200 ticks. A crowded beacon therefore turns its
+robots away from its nadir, spreading them out.
+
+The trial ends after k3 = 500 recorded ticks without a newly visited cell, as in random
+billiards.
+
+Beacon poses are drawn per trial as the paper does (``|x|, |y| <= half-field - 0.5 m``,
+at least 1.5 m apart, uniform yaw) from the ``uav`` stream, so the obstacles and robot
+start are those of random billiards with the same seed. ``fixed_beacons`` uses the
+repository's poses instead. Fields other than 4 x 4 m keep the beacon density: the
+number of beacons is ``round(3 x area / 16 m^2)``, at least 1.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from commsim.approach import Approach
+from commsim.camera import BEACON_CAMERA, TAG_HALF, detect_all
+from commsim.errors import ConfigError
+from commsim.registry import register
+from commsim.rng import make_rng
+from commsim.world import UAVs
+from topologies.beacon import BeaconLinks
+
+from .boundary import reflect
+from .random_walk import K3, scatter_in_field
+from .rules import RandomWalkRules
+
+BEACON_Z = 0.3
+"""Beacon body altitude (m); the camera is 1 cm lower (reference 5.0)."""
+RADIO_RANGE = 1.5
+"""Radio range of beacons and robots (m)."""
+K1 = 200
+"""Ticks between flips of a robot's beacon turn direction (reference 10.1)."""
+TURN_LEFT = (-4.5, 7.0)
+"""Beacon escape turn for turn_dir = +1 (CCW)."""
+TURN_RIGHT = (7.0, -4.5)
+"""Beacon escape turn for turn_dir = -1 (CW)."""
+THRESHOLD_SHARE = 0.25
+"""A beacon drives its robots when it sees more than this share of all robots."""
+DRIVE = "drive"
+DRIVE_SIZE = 16
+"""Bytes of a drive message: four pixel coordinates as 32-bit floats."""
+EDGE_BUFFER = 0.5
+"""Beacon nadirs stay this far inside every field edge (m) (paper)."""
+MIN_SEPARATION = 1.5
+"""Least distance between beacon nadirs (m) (paper)."""
+REFERENCE_FIELD = (4.0, 4.0)
+REFERENCE_BEACONS = 3
+FIXED_POSES = ((-0.5, -1.0, 0.0), (1.0, 0.4, 0.0), (-0.25, 1.0, 0.0))
+"""The repository's beacon poses (x, y, yaw) on the 4 x 4 m field (reference 5.2)."""
+MAX_RESTARTS = 1000
+DRAWS_PER_BEACON = 1000
+
+
+def beacon_count(width: float, height: float) -> int:
+    """Beacons that keep the study's density (3 per 16 m^2), at least one.
+
+    Examples
+    --------
+    >>> beacon_count(4.0, 4.0), beacon_count(8.0, 8.0), beacon_count(2.0, 2.0)
+    (3, 12, 1)
+    """
+    area = REFERENCE_FIELD[0] * REFERENCE_FIELD[1]
+    return max(1, round(REFERENCE_BEACONS * width * height / area))
+
+
+def random_poses(n: int, half_w: float, half_h: float, rng: np.random.Generator,
+                 buffer: float = EDGE_BUFFER, separation: float = MIN_SEPARATION) -> np.ndarray:
+    """``n`` beacon poses (x, y, yaw): uniform in the buffered field, ``separation`` apart.
+
+    Sequential rejection; a set that gets stuck (a draw fails ``DRAWS_PER_BEACON`` times)
+    is restarted, and ConfigError is raised if no set is found.
+
+    Examples
+    --------
+    >>> p = random_poses(3, 2.0, 2.0, np.random.default_rng(0))
+    >>> p.shape, bool(np.all(np.abs(p[:, :2]) <= 1.5))
+    ((3, 3), True)
+    """
+    bx, by = half_w - buffer, half_h - buffer
+    if bx < 0 or by < 0:
+        raise ConfigError("field_width", f"too small for beacons {buffer} m inside the edge")
+    for _ in range(MAX_RESTARTS):
+        placed: list[tuple[float, float]] = []
+        for _b in range(n):
+            for _d in range(DRAWS_PER_BEACON):
+                x, y = rng.uniform(-bx, bx), rng.uniform(-by, by)
+                if all((x - px) ** 2 + (y - py) ** 2 >= separation ** 2 for px, py in placed):
+                    placed.append((x, y))
+                    break
+            else:
+                break
+        if len(placed) == n:
+            yaw = rng.uniform(-math.pi, math.pi, size=n)
+            return np.column_stack([np.array(placed).reshape(n, 2), yaw])
+    raise ConfigError("options.beacons", f"cannot place {n} beacons {separation} m apart and "
+                                         f"{buffer} m inside a {2 * half_w} x {2 * half_h} m field")
+
+
+@register
+class Beacons(Approach):
+    """Random billiards with static beacon UAVs that push crowds of robots apart."""
+
+    name = "beacons"
+    summary = "decentralized with static beacon UAVs (reference 5.2)"
+    OPTIONS = {
+        "fix_center_disc": False,  # True removes the start-placement bug (ref. 10.2 item 7)
+        "stagnation_ticks": K3,
+        "fixed_beacons": False,  # True: the repository's poses instead of the paper's draw
+        "beacons": None,  # number of beacons; None: 3 per 16 m^2 (3 on the study's field)
+        "threshold": None,  # drive when count > threshold; None: count > 25 % of N
+        "turn_period": K1,
+        "corner_occlusion": True,  # False: test the tag centre only for occlusion
+    }
+
+    # ------------------------------------------------------------------ construction
+    def _check_options(self) -> None:
+        o, s = self.opts, self.sim.scenario
+        for key in ("beacons", "threshold"):
+            v = o[key]
+            if v is not None and (not isinstance(v, int) or isinstance(v, bool) or v < 0):
+                raise ConfigError(f"options.{key}", f"must be a non-negative integer or "
+                                                    f"unset (got {v!r})")
+        if o["beacons"] == 0:
+            raise ConfigError("options.beacons", "must be >= 1 (got 0)")
+        if o["turn_period"] < 1:
+            raise ConfigError("options.turn_period", f"must be >= 1 (got {o['turn_period']})")
+        if o["fixed_beacons"]:
+            if (s.field_width, s.field_height) != REFERENCE_FIELD:
+                raise ConfigError("options.fixed_beacons", "the repository's poses are for the "
+                                  f"4 x 4 m field (got {s.field_width} x {s.field_height} m)")
+            if o["beacons"] not in (None, REFERENCE_BEACONS):
+                raise ConfigError("options.beacons", "fixed_beacons has exactly 3 beacons")
+
+    def beacon_poses(self) -> np.ndarray:
+        """Beacon poses (M, 3) of this trial: x, y, yaw."""
+        s, f = self.sim.scenario, self.sim.field
+        if self.opts["fixed_beacons"]:
+            return np.array(FIXED_POSES, dtype=np.float64)
+        n = self.opts["beacons"] or beacon_count(s.field_width, s.field_height)
+        return random_poses(n, f.half_w, f.half_h, make_rng(s.seed, "uav"))
+
+    def place(self):
+        """Random-walk start for the robots; beacons at their drawn or fixed poses."""
+        self._check_options()
+        robots = scatter_in_field(self)
+        poses = self.beacon_poses()
+        m = len(poses)
+        uavs = UAVs(pos=poses[:, :2].copy(), yaw=poses[:, 2].copy(), z=np.full(m, BEACON_Z),
+                    ids=[f"u{a}" for a in range(m)])
+        return robots, uavs
+
+    def setup(self) -> None:
+        """RW rules, turn directions, visibility links and radio ranges."""
+        sim = self.sim
+        n = len(sim.world.robots)
+        self.rules = RandomWalkRules(n, sim.rngs["behaviour"])
+        self.robot_ids = [f"r{k}" for k in range(n)]
+        self.beacon_ids = list(sim.world.uavs.ids)
+        self.links = BeaconLinks(self.beacon_ids, self.robot_ids)
+        sim.network.link = self.links.has_link
+        for node in self.robot_ids + self.beacon_ids:
+            sim.radio_ranges[node] = RADIO_RANGE
+        t = self.opts["threshold"]
+        self.threshold = t if t is not None else THRESHOLD_SHARE * n
+        self.turn_dir = np.zeros(n, dtype=np.int64)
+        self.pixels_per_m = BEACON_CAMERA.focal / BEACON_CAMERA.depth(BEACON_Z)
+        # counters
+        self.drive_received = 0
+        self.influenced_ticks = 0
+        self.turn_ticks = 0
+        self.live_robot_ticks = 0
+        self.driving_beacon_ticks = 0
+        self.live_beacon_ticks = 0
+        self.detections = 0
+
+    # -------------------------------------------------------------------------- ticks
+    def control(self, tick: int) -> None:
+        """Beacons first (creation order, as in ARGoS), then the robots."""
+        self._beacons_step()
+        self._robots_step(tick)
+
+    def _beacons_step(self) -> None:
+        """Detect tags, update the links, and drive the robots of crowded beacons."""
+        sim = self.sim
+        r, u = sim.world.robots, sim.world.uavs
+        live = ~u.failed
+        seen, bx, by = detect_all(BEACON_CAMERA, u.pos, u.yaw, u.z, r.pos, r.yaw,
+                                  sim.world.obstacles, live, self.opts["corner_occlusion"])
+        self.links.update(seen)
+        counts = seen.sum(axis=1)
+        self.live_beacon_ticks += int(live.sum())
+        self.detections += int(counts.sum())
+        driving = np.flatnonzero(live & (counts > self.threshold)).tolist()
+        if not driving:
+            return
+        scale, front = self.pixels_per_m, TAG_HALF * self.pixels_per_m
+        send = sim.network.send
+        for a in driving:
+            self.driving_beacon_ticks += 1
+            ks = np.flatnonzero(seen[a])
+            rel = r.yaw[ks] - u.yaw[a]
+            cx, cy = bx[a, ks] * scale, by[a, ks] * scale
+            fx, fy = cx + front * np.cos(rel), cy + front * np.sin(rel)
+            src = self.beacon_ids[a]
+            for q, k in enumerate(ks.tolist()):
+                payload = (float(cx[q]), float(cy[q]), float(fx[q]), float(fy[q]))
+                send(src, self.robot_ids[k], DRIVE, payload, DRIVE_SIZE)
+
+    def _robots_step(self, tick: int) -> None:
+        """Each live robot: the beacon turn, or rule set RW."""
+        sim = self.sim
+        r = sim.world.robots
+        n = len(r)
+        if tick == 1:  # every robot's first step: a fair coin for its turn direction
+            self.turn_dir[:] = np.where(sim.rngs["behaviour"].random(n) < 0.5, 1, -1)
+        elif tick % self.opts["turn_period"] == 0:
+            np.negative(self.turn_dir, out=self.turn_dir)
+        prox = r.prox.tolist()
+        failed = r.failed.tolist()
+        wheels = r.wheels
+        inbox = sim.network.inbox
+        rules = self.rules
+        for k in range(n):
+            if failed[k]:
+                continue
+            self.live_robot_ticks += 1
+            p = prox[k]
+            msgs = inbox(self.robot_ids[k])
+            cmd = None
+            if msgs:
+                last = None
+                for msg in msgs:
+                    if msg.kind == DRIVE:
+                        last = msg.payload
+                        self.drive_received += 1
+                if last is not None:
+                    self.influenced_ticks += 1
+                    if beacon_ahead(*last) and not rules.fires(p):
+                        cmd = TURN_LEFT if self.turn_dir[k] == 1 else TURN_RIGHT
+                        self.turn_ticks += 1
+            wheels[k] = cmd if cmd is not None else rules.command(k, p)
+        rules.tick()
+
+    def post_step(self, tick: int) -> None:
+        """Reflection at the field edge."""
+        r, f = self.sim.world.robots, self.sim.field
+        reflect(r.pos, r.yaw, r.failed, f.half_w, f.half_h, self.sim.rngs["behaviour"])
+
+    def finished(self, step: int) -> bool:
+        """k3 recorded ticks without a newly visited cell."""
+        return self.sim.recorder.stagnant_for() >= self.opts["stagnation_ticks"]
+
+    # --------------------------------------------------------------- results and faults
+    def extra_results(self) -> dict:
+        """Beacon counters: messages per robot-tick and the share of influenced ticks."""
+        rt = max(self.live_robot_ticks, 1)
+        bt = max(self.live_beacon_ticks, 1)
+        return {
+            "beacons": len(self.beacon_ids),
+            "beacon_threshold": float(self.threshold),
+            "beacon_drive_received": self.drive_received,
+            "beacon_drive_per_robot_tick": self.drive_received / rt,
+            "beacon_influence_share": self.influenced_ticks / rt,
+            "beacon_turn_share": self.turn_ticks / rt,
+            "beacon_driving_share": self.driving_beacon_ticks / bt,
+            "beacon_detections_per_tick": self.detections / bt,
+        }
+
+    def topology_graph(self):
+        """Visibility links now: beacons, robots and ``beacon`` edges."""
+        w = self.sim.world
+        return self.links.graph(w.uavs.pos, w.robots.pos, w.robots.failed)
+
+    def uav_for_role(self, role: str) -> str | None:
+        """The first live beacon for role ``beacon``; None for any other role."""
+        if role != "beacon":
+            return None
+        u = self.sim.world.uavs
+        for a, node in enumerate(self.beacon_ids):
+            if not u.failed[a]:
+                return node
+        return None
+
+    def on_uav_failure(self, node: str) -> None:
+        """A failed beacon stops, sees nothing, sends nothing and loses its links."""
+        a = self.beacon_ids.index(node)
+        u = self.sim.world.uavs
+        u.failed[a] = True
+        u.vel[a] = 0.0
+        self.links.remove(node)
+        self.sim.network.kill(node)
+
+
+def beacon_ahead(cx: float, cy: float, fx: float, fy: float) -> bool:
+    """Whether the image centre (the beacon nadir) is within 90 deg of the robot heading.
+
+    The heading is the vector from the tag centre (cx, cy) to its front-edge midpoint
+    (fx, fy), the nadir is at (0, 0); all in image pixels. A robot exactly under the
+    beacon has no direction to it and is not "heading toward" it.
+
+    Examples
+    --------
+    >>> beacon_ahead(-50.0, 0.0, -40.0, 0.0), beacon_ahead(-50.0, 0.0, -60.0, 0.0)
+    (True, False)
+    >>> beacon_ahead(-50.0, 0.0, -50.0, 10.0)  # exactly 90 deg
+    False
+    """
+    return (fx - cx) * -cx + (fy - cy) * -cy > 0.0

@@ -1,0 +1,98 @@
+"""Beacon visibility links: a UAV is linked to every robot its camera detects now.
+
+The decentralized-with-beacons approach (reference 5.2) has no standing network: a static
+beacon UAV can talk to a robot only while it sees the robot's tag. The links are
+rebuilt once per tick from the cameras' detection matrix, and a failed beacon has none.
+There are no robot-robot and no UAV-UAV links.
+"""
+
+from __future__ import annotations
+
+import networkx as nx
+import numpy as np
+
+
+class BeaconLinks:
+    """Visibility links between beacon UAVs and ground robots.
+
+    Parameters
+    ----------
+    beacons : list of str
+        Beacon node ids (``u0``, ``u1``, ...), in UAV index order.
+    robots : list of str
+        Robot node ids (``r0``, ``r1``, ...), in robot index order.
+
+    Examples
+    --------
+    >>> links = BeaconLinks(["u0", "u1"], ["r0", "r1", "r2"])
+    >>> links.update(np.array([[True, False, True], [False, False, False]]))
+    >>> links.has_link("u0", "r2"), links.has_link("r2", "u0"), links.has_link("u1", "r0")
+    (True, True, False)
+    >>> links.has_link("r0", "r2")
+    False
+    >>> sorted(links.graph().edges())
+    [('u0', 'r0'), ('u0', 'r2')]
+    >>> links.remove("u0"); links.has_link("u0", "r0")
+    False
+    """
+
+    def __init__(self, beacons: list[str], robots: list[str]):
+        self.beacons = list(beacons)
+        self.robots = list(robots)
+        self._beacon = {b: k for k, b in enumerate(self.beacons)}
+        self._robot = {r: k for k, r in enumerate(self.robots)}
+        self.seen = np.zeros((len(self.beacons), len(self.robots)), dtype=np.bool_)
+        self.dead: set[str] = set()
+
+    def update(self, seen: np.ndarray) -> None:
+        """Replace the links with this tick's detections (``seen[a, k]``: beacon a sees
+        robot k). Rows of failed beacons are cleared."""
+        self.seen = np.array(seen, dtype=np.bool_, copy=True)
+        for b in self.dead:
+            self.seen[self._beacon[b]] = False
+
+    def has_link(self, a: str, b: str) -> bool:
+        """Whether a message between ``a`` and ``b`` (either direction) has a link now."""
+        ia = self._beacon.get(a)
+        if ia is not None:
+            jb = self._robot.get(b)
+            return jb is not None and bool(self.seen[ia, jb])
+        ib = self._beacon.get(b)
+        if ib is not None:
+            ja = self._robot.get(a)
+            return ja is not None and bool(self.seen[ib, ja])
+        return False
+
+    def linked_robots(self, beacon: str) -> list[str]:
+        """Robots the beacon is linked to now, in index order."""
+        row = self.seen[self._beacon[beacon]]
+        return [self.robots[k] for k in np.flatnonzero(row).tolist()]
+
+    def remove(self, node: str) -> None:
+        """A failed beacon loses all its links for good."""
+        if node in self._beacon:
+            self.dead.add(node)
+            self.seen[self._beacon[node]] = False
+
+    def graph(self, beacon_pos: np.ndarray | None = None, robot_pos: np.ndarray | None = None,
+              robot_failed: np.ndarray | None = None) -> nx.Graph:
+        """The links as a networkx graph.
+
+        Nodes carry ``role`` (``beacon`` or ``robot``), ``failed`` and, when positions are
+        given, ``pos`` (x, y); edges carry ``kind = "beacon"``.
+        """
+        g = nx.Graph()
+        for a, b in enumerate(self.beacons):
+            attrs = {"role": "beacon", "failed": b in self.dead}
+            if beacon_pos is not None:
+                attrs["pos"] = (float(beacon_pos[a, 0]), float(beacon_pos[a, 1]))
+            g.add_node(b, **attrs)
+        for k, r in enumerate(self.robots):
+            attrs = {"role": "robot",
+                     "failed": bool(robot_failed[k]) if robot_failed is not None else False}
+            if robot_pos is not None:
+                attrs["pos"] = (float(robot_pos[k, 0]), float(robot_pos[k, 1]))
+            g.add_node(r, **attrs)
+        for a, k in zip(*np.nonzero(self.seen), strict=True):
+            g.add_edge(self.beacons[a], self.robots[k], kind="beacon")
+        return g
