@@ -20,6 +20,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from .obstacles import HALF
 from .spatial import ObstacleIndex
@@ -135,3 +136,160 @@ def to_pixels(camera: Camera, uz: float, bx, by):
     """Body-frame offsets (m) to image-centred pixel offsets."""
     scale = camera.focal / camera.depth(uz)
     return np.asarray(bx) * scale, np.asarray(by) * scale
+
+
+# ----------------------------------------------------------------------------------------
+# All UAVs at once: one compiled call per tick (used by the beacon approach, open to all).
+# The occlusion test queries the obstacle grid at each tag corner. That is enough because
+# condition 1 bounds the horizontal run along which a sight line is below the 4 cm box
+# tops: run = horiz x (0.04 - 0.021) / depth <= tan(75 deg) x 0.019 = 0.071 m, within the
+# grid's QUERY_REACH (0.076 m) of the query point.
+
+@njit(cache=True)
+def _segment_hits_box(px, py, dx, dy, run, ox, oy, c, s, half):
+    """Whether the planar segment p + t d, t in [0, run], meets an oriented box."""
+    rx, ry = px - ox, py - oy
+    lx, ly = c * rx + s * ry, -s * rx + c * ry
+    ldx, ldy = c * dx + s * dy, -s * dx + c * dy
+    t0, t1 = 0.0, run
+    for axis in range(2):
+        p = lx if axis == 0 else ly
+        v = ldx if axis == 0 else ldy
+        if abs(v) < 1e-15:
+            if abs(p) > half:
+                return False
+            continue
+        a, b = (-half - p) / v, (half - p) / v
+        if a > b:
+            a, b = b, a
+        t0, t1 = max(t0, a), min(t1, b)
+        if t0 > t1:
+            return False
+    return True
+
+
+@njit(cache=True)
+def _point_occluded(tx, ty, ux, uy, depth, ox, oy, oc, os_, x0, y0, nx, ny, cell, start,
+                    items, half):
+    """Whether a box hides the point (tx, ty) at tag height from a camera over (ux, uy)."""
+    hx, hy = ux - tx, uy - ty
+    horiz = math.sqrt(hx * hx + hy * hy)
+    if horiz < 1e-9:
+        return False
+    run = min(horiz * (OBSTACLE_HEIGHT - TAG_Z) / depth, horiz)
+    dx, dy = hx / horiz, hy / horiz
+    i = int(math.floor((tx - x0) / cell))
+    j = int(math.floor((ty - y0) / cell))
+    if i < 0 or i >= nx or j < 0 or j >= ny:
+        return False
+    c = j * nx + i
+    for q in range(start[c], start[c + 1]):
+        k = items[q]
+        if _segment_hits_box(tx, ty, dx, dy, run, ox[k], oy[k], oc[k], os_[k], half):
+            return True
+    return False
+
+
+@njit(cache=True)
+def _detect_all(focal, near, far, upos, uyaw, udepth, ulive, pos, yaw, corners, ox, oy, oc,
+                os_, x0, y0, nx, ny, cell, start, items, half, seen, bxs, bys):
+    m, n = upos.shape[0], pos.shape[0]
+    tan_max = math.tan(MAX_TAG_ANGLE)
+    for a in range(m):
+        if not ulive[a]:
+            continue
+        d = udepth[a]
+        if d < near or d > far:
+            continue
+        half_x, half_y, disc = d * IMAGE_HALF_U / focal, d * IMAGE_HALF_V / focal, tan_max * d
+        ca, sa = math.cos(uyaw[a]), math.sin(uyaw[a])
+        ux, uy = upos[a, 0], upos[a, 1]
+        for k in range(n):
+            dx, dy = pos[k, 0] - ux, pos[k, 1] - uy
+            bx, by = ca * dx + sa * dy, -sa * dx + ca * dy
+            bxs[a, k], bys[a, k] = bx, by
+            if bx * bx + by * by > disc * disc:
+                continue
+            rel = yaw[k] - uyaw[a]
+            cr, sr = math.cos(rel), math.sin(rel)
+            ext = TAG_HALF * (abs(cr) + abs(sr))
+            if abs(bx) + ext > half_x or abs(by) + ext > half_y:
+                continue
+            hidden = False
+            if ox.shape[0] > 0:
+                if corners:
+                    cw, sw = math.cos(yaw[k]), math.sin(yaw[k])
+                    for q in range(4):
+                        lx = TAG_HALF if q == 0 or q == 3 else -TAG_HALF
+                        ly = TAG_HALF if q < 2 else -TAG_HALF
+                        tx = pos[k, 0] + cw * lx - sw * ly
+                        ty = pos[k, 1] + sw * lx + cw * ly
+                        if _point_occluded(tx, ty, ux, uy, d, ox, oy, oc, os_, x0, y0, nx, ny,
+                                           cell, start, items, half):
+                            hidden = True
+                            break
+                else:
+                    hidden = _point_occluded(pos[k, 0], pos[k, 1], ux, uy, d, ox, oy, oc, os_,
+                                             x0, y0, nx, ny, cell, start, items, half)
+            seen[a, k] = not hidden
+
+
+def detect_all(camera: Camera, upos: np.ndarray, uyaw: np.ndarray, uz: np.ndarray,
+               pos: np.ndarray, yaw: np.ndarray, obstacles: ObstacleIndex | None = None,
+               live: np.ndarray | None = None, corners: bool = True):
+    """Tag detection of every UAV against every robot in one compiled call.
+
+    Parameters
+    ----------
+    camera : Camera
+        The camera type, shared by all UAVs given.
+    upos, uyaw, uz : numpy.ndarray
+        UAV planar positions (M, 2), yaws (M,) and body altitudes (M,).
+    pos, yaw : numpy.ndarray
+        Robot positions (N, 2) and yaws (N,).
+    obstacles : ObstacleIndex, optional
+        Boxes that may occlude tags; None means no occlusion test.
+    live : numpy.ndarray of bool, optional
+        UAVs whose camera works (all by default); dead UAVs see nothing.
+    corners : bool
+        Test the sight lines to the four tag corners, as the original does (any hidden
+        corner hides the tag); False tests the tag centre only, like :func:`detect`.
+
+    Returns
+    -------
+    seen : numpy.ndarray of bool, shape (M, N)
+        Whether UAV a detects robot k.
+    bx, by : numpy.ndarray, shape (M, N)
+        Robot offsets in each UAV's body frame (m); meaningful where ``seen``.
+
+    Examples
+    --------
+    >>> seen, bx, by = detect_all(BEACON_CAMERA, np.zeros((1, 2)), np.zeros(1),
+    ...                           np.array([0.3]), np.array([[0.5, 0.0], [1.2, 0.0]]),
+    ...                           np.zeros(2))
+    >>> seen.tolist()
+    [[True, False]]
+    """
+    m, n = len(uyaw), len(yaw)
+    seen = np.zeros((m, n), dtype=np.bool_)
+    bx = np.zeros((m, n))
+    by = np.zeros((m, n))
+    if m == 0 or n == 0:
+        return seen, bx, by
+    depth = np.asarray(uz, dtype=np.float64) - camera.mount - TAG_Z
+    ulive = np.ones(m, dtype=np.bool_) if live is None else np.asarray(live, dtype=np.bool_)
+    if obstacles is None:
+        ob = (_NO_F, _NO_F, _NO_F, _NO_F, 0.0, 0.0, 0, 0, 1.0, _NO_START, _NO_I)
+    else:
+        ob = obstacles.args()
+    _detect_all(float(camera.focal), float(camera.near), float(camera.far),
+                np.ascontiguousarray(upos, dtype=np.float64),
+                np.ascontiguousarray(uyaw, dtype=np.float64), depth, ulive,
+                np.ascontiguousarray(pos, dtype=np.float64),
+                np.ascontiguousarray(yaw, dtype=np.float64), corners, *ob, HALF, seen, bx, by)
+    return seen, bx, by
+
+
+_NO_F = np.zeros(0)
+_NO_I = np.zeros(0, dtype=np.int64)
+_NO_START = np.zeros(1, dtype=np.int64)
