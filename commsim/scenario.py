@@ -241,6 +241,11 @@ class Scenario:
     """Approach options, including the named fixes for the original's bugs."""
 
     def __post_init__(self) -> None:
+        # Accept plain tables for the nested parts (friendly from a notebook).
+        if isinstance(self.faults, dict):
+            self.faults = _build_faults(self.faults)
+        if isinstance(self.network, dict):
+            self.network = _build(NetworkConfig, self.network, "network")
         self.validate()
 
     def validate(self) -> None:
@@ -285,8 +290,7 @@ class Scenario:
         if not isinstance(data, dict):
             raise ConfigError("scenario", "must be a table")
         data = dict(data)
-        faults = _build(Faults, data.pop("faults", {}) or {}, "faults", nested={
-            "uav": UavFailure, "blackouts": Blackout, "network_changes": NetworkChange})
+        faults = _build_faults(data.pop("faults", {}) or {})
         network = _build(NetworkConfig, data.pop("network", {}) or {}, "network")
         return _build(cls, data, "", extra={"faults": faults, "network": network})
 
@@ -315,6 +319,11 @@ def set_dotted(d: dict[str, Any], key: str, value: Any) -> None:
         if not isinstance(d, dict):
             raise ConfigError(key, "is not a table")
     d[parts[-1]] = value
+
+
+def _build_faults(data: Any) -> Faults:
+    return _build(Faults, data, "faults", nested={
+        "uav": UavFailure, "blackouts": Blackout, "network_changes": NetworkChange})
 
 
 def _build(cls, data: Any, path: str, nested: dict | None = None, extra: dict | None = None):
