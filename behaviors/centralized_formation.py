@@ -1,0 +1,377 @@
+"""Centralized formation (reference 5.4): one high UAV drives every robot over a star.
+
+The single UAV u0 flies at 3 m with a global view. It is the star's hub and the brain:
+at tick 1 it sends "recruit" to every robot it sees, assigns the robots that "ack"
+to the slots of a line abreast (nearest first, in the gene's branch order), and from
+then on sends every child one "drive" message per tick, plus the lane-keeping nudges,
+the robot-robot traffic rule and "normal" during the shift (reference 5.3.4). Its own
+motion is the reactive boustrophedon of :class:`behaviors.formation.BrainSweep`.
+
+Robots run :class:`behaviors.formation.FormationRules`. A robot that hears nothing from
+the hub for 3 ticks, or is dismissed, falls back to the random walk (rule set RW with the
+boundary reflection): the study's stated fallback, which the original's centralized code
+lacks (option ``fallback_random_walk``). The trial ends when the brain has finished its
+last pass (tick 5101, T = 4101 for 8 robots), or, once the hub is gone, at the step the
+loop function would have stopped it (option ``after_hub_loss``).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from commsim.approach import Approach
+from commsim.camera import HIGH_CAMERA, OBSTACLE_HEIGHT, TAG_Z, detect, occluded
+from commsim.kinematics import DT, ROBOT_RADIUS
+from commsim.registry import register
+from commsim.world import UAVs
+from topologies.star import Star
+
+from .boundary import reflect
+from .formation import (
+    CENTRALIZED_SLOTS_PX_8,
+    FRONT_WINDOW_CENTRALIZED,
+    LOST_TICKS,
+    REAR_WINDOW_CENTRALIZED,
+    TRAFFIC_PX_CENTRALIZED,
+    WARMUP_TICKS,
+    FormationBoundary,
+    FormationRules,
+    SlotDriver,
+    brain_start,
+    led_lines,
+    line_abreast_px,
+    parse_orders,
+    start_box,
+    sweep_for,
+)
+from .placement import scatter
+from .random_walk import K3
+from .rules import RandomWalkRules
+
+HUB = "u0"
+UAV_Z = 3.0
+"""Body altitude of the centralized UAV (reference 5.4)."""
+UAV_YAW = math.pi / 2
+"""Yaw 90 deg: body +x points north, body +y west (reference 5.3.1, 5.4)."""
+RADIO_RANGE = 10_000.0
+"""Radio range of the UAV and the robots (reference 4.1, 6)."""
+START_BAND = (0.5, 0.0)
+"""Robots start 0-0.5 m south of the field: y in [-2.5, -2.0] (reference 5.4)."""
+MIN_OBSTACLE = 0.10
+MIN_ROBOT = 0.10
+"""Start spacing from obstacle centres and other robots (reference 5.3.1)."""
+RECRUIT_RETRY = 3
+"""Ticks before an unanswered recruit is sent again (a robustness choice; no reference)."""
+OCCLUSION_RUN = ROBOT_RADIUS * 0.8
+"""Occlusion needs the below-box-top part of the sight line to reach past the robot body:
+only robots whose run exceeds this are tested against the boxes (speed, exact)."""
+STOP = (0.0, 0.0)
+
+
+@register
+class CentralizedFormation(Approach):
+    """Star network, one brain UAV with a global view, robots in a line abreast."""
+
+    name = "centralized_formation"
+    summary = "one UAV drives all robots in a line abreast over a star (reference 5.4)"
+    ray_length = 0.03
+    warmup_ticks = WARMUP_TICKS
+    OPTIONS = {
+        "fallback_random_walk": True,  # False: the original (robots without orders stop)
+        "original_slots": True,  # the gene's pixel table for 8 robots on the 4 m field
+        "occlusion": True,  # obstacles can hide tags from the camera (reference 5.0)
+        "after_hub_loss": "fixed",  # "fixed": end at the planned step; "stagnation": k3
+    }
+
+    # ------------------------------------------------------------------ construction
+    def place(self):
+        """Robots south of the first lane, the UAV at (1.0, -2.08) for 8 robots."""
+        sim = self.sim
+        n = sim.scenario.robots
+        self.sweep, self.lanes, self.width = sweep_for(
+            n, sim.field, FRONT_WINDOW_CENTRALIZED, REAR_WINDOW_CENTRALIZED)
+        box = start_box(sim.field, self.lanes[0], self.width, START_BAND)
+        robots = scatter(n, sim.rngs["placement"], box, sim.layout.xy, MIN_OBSTACLE,
+                         MIN_ROBOT, centre_disc=False)
+        ux, uy = brain_start(sim.field, self.lanes)
+        uavs = UAVs(pos=np.array([[ux, uy]]), yaw=np.array([UAV_YAW]),
+                    z=np.array([UAV_Z]), ids=[HUB])
+        return robots, uavs
+
+    def setup(self) -> None:
+        """Star, radio ranges, slots and the per-robot state."""
+        sim = self.sim
+        n = len(sim.world.robots)
+        self.n = n
+        self.nodes = [f"r{k}" for k in range(n)]
+        self.star = Star(HUB, self.nodes)
+        sim.network.link = self.star.has_link
+        for node in [HUB, *self.nodes]:
+            sim.radio_ranges[node] = RADIO_RANGE
+        self.mpp = HIGH_CAMERA.metres_per_pixel(UAV_Z)
+        table = CENTRALIZED_SLOTS_PX_8 if self.opts["original_slots"] else None
+        self.slots_px = line_abreast_px(n, sim.field.width, self.mpp, table)
+        self.leds = led_lines(sim.field)
+        self.driver = SlotDriver(traffic_px=TRAFFIC_PX_CENTRALIZED)
+        self.boundary = FormationBoundary(self.sweep, self.lanes, self.width)
+        rng = sim.rngs["behaviour"]
+        self.rules = FormationRules(n, rng)
+        self.rw = RandomWalkRules(n, rng)
+        # hub state
+        self.hub_alive = True
+        self.slot_of = np.full(n, -1, dtype=np.int64)
+        self.unseen = np.zeros(n, dtype=np.int64)
+        self.last_px = np.zeros((n, 2))
+        self.last_rel = np.zeros(n)
+        self.recruited_at = np.full(n, -10 ** 9, dtype=np.int64)
+        self.drive_ticks = 0
+        self.planned_end: int | None = None
+        # robot state
+        self.parent: list[str | None] = [None] * n
+        self.silent = [0] * n
+        self.fallen = [False] * n
+        self.ever_fallen: set[int] = set()
+        self.fallback_ticks = 0
+        self.slot_errors: list[np.ndarray] = []
+
+    # ------------------------------------------------------------------------ control
+    def control(self, tick: int) -> None:
+        """The hub's step (UAVs step first, reference 1), then every robot's."""
+        if self.hub_alive:
+            self._hub(tick)
+        self._robots(tick)
+        self.rw.tick()
+
+    def _seen(self) -> tuple[np.ndarray, np.ndarray]:
+        """Robots the camera detects now and their body-frame pixel offsets."""
+        w = self.sim.world
+        u, r = w.uavs, w.robots
+        ux, uy, uz, uyaw = u.pos[0, 0], u.pos[0, 1], u.z[0], u.yaw[0]
+        idx, bx, by = detect(HIGH_CAMERA, ux, uy, uz, uyaw, r.pos, r.yaw)
+        if self.opts["occlusion"] and len(w.obstacles.x) and len(idx):
+            depth = HIGH_CAMERA.depth(uz)
+            run = np.hypot(bx, by) * (OBSTACLE_HEIGHT - TAG_Z) / depth
+            keep = np.ones(len(idx), dtype=bool)
+            for q in np.flatnonzero(run > OCCLUSION_RUN).tolist():
+                k = idx[q]
+                keep[q] = not occluded(w.obstacles, r.pos[k, 0], r.pos[k, 1], ux, uy, depth)
+            idx, bx, by = idx[keep], bx[keep], by[keep]
+        return idx, np.column_stack([bx, by]) / self.mpp
+
+    def _hub(self, tick: int) -> None:
+        net = self.sim.network
+        u = self.sim.world.uavs
+        acks = []
+        for m in net.inbox(HUB):
+            k = int(m.sender[1:])
+            if m.kind == "ack" and self.slot_of[k] < 0:
+                acks.append(k)
+            elif m.kind == "lost_bye":
+                self.slot_of[k] = -1
+        seen, px = self._seen()
+        rel = self.sim.world.robots.yaw[seen] - u.yaw[0]
+        if acks:
+            self._assign(acks, seen, px)
+        self._track(tick, seen, px, rel)
+        vx, vy = self.sweep.sense(HIGH_CAMERA, u.pos[0, 0], u.pos[0, 1], u.z[0], u.yaw[0],
+                                  self.leds, tick)
+        u.vel[0, 0], u.vel[0, 1], u.vel[0, 2] = vx, vy, 0.0
+        self._drive(seen, px)
+
+    def _assign(self, acks: list[int], seen: np.ndarray, px: np.ndarray) -> None:
+        """Slots for new children: branch order, each the nearest new child (reference 5.3.2)."""
+        taken = set(self.slot_of[self.slot_of >= 0].tolist())
+        free = [s for s in range(self.n) if s not in taken]
+        pos = {k: self.last_px[k] for k in acks}
+        where = dict(zip(seen.tolist(), range(len(seen)), strict=True))
+        for k in acks:
+            if k in where:
+                pos[k] = px[where[k]]
+        left = list(acks)
+        for s in free:
+            if not left:
+                break
+            target = np.array([0.0, self.slots_px[s]])
+            d2 = [float(((pos[k] - target) ** 2).sum()) for k in left]
+            k = left.pop(int(np.argmin(d2)))
+            self.slot_of[k] = s
+            self.unseen[k] = 0
+
+    def _track(self, tick: int, seen: np.ndarray, px: np.ndarray, rel: np.ndarray) -> None:
+        """Update sightings, dismiss children unseen for 3 ticks, recruit the others."""
+        net = self.sim.network
+        is_seen = np.zeros(self.n, dtype=bool)
+        is_seen[seen] = True
+        self.last_px[seen] = px
+        self.last_rel[seen] = rel
+        children = self.slot_of >= 0
+        self.unseen[children & is_seen] = 0
+        self.unseen[children & ~is_seen] += 1
+        for k in np.flatnonzero(children & (self.unseen >= LOST_TICKS)).tolist():
+            self.slot_of[k] = -1
+            net.send(HUB, self.nodes[k], "lost_dismiss")
+        for k in seen.tolist():
+            if self.slot_of[k] < 0 and tick - self.recruited_at[k] >= RECRUIT_RETRY:
+                self.recruited_at[k] = tick
+                net.send(HUB, self.nodes[k], "recruit")
+
+    def _drive(self, seen: np.ndarray, px: np.ndarray) -> None:
+        """One drive per child, nudges, traffic rule and "normal" during the shift."""
+        net, sweep, nodes = self.sim.network, self.sweep, self.nodes
+        children = np.flatnonzero(self.slot_of >= 0)
+        if len(children) == 0:
+            return
+        slots = np.column_stack([np.zeros(len(children)), self.slots_px[self.slot_of[children]]])
+        orders = self.driver.drive(children, self.last_px[children], self.last_rel[children],
+                                   slots, sweep.direction, nudges=not sweep.shifting)
+        self.drive_ticks += 1
+        send = net.send
+        for k, (x, y), nudge in zip(children.tolist(), orders.vectors.tolist(),
+                                    orders.nudge.tolist(), strict=True):
+            send(HUB, nodes[k], "drive", (x, y))
+            if nudge:
+                send(HUB, nodes[k], "adjust_left" if nudge > 0 else "adjust_right")
+        is_child = self.slot_of[seen] >= 0
+        for a, b in self.driver.traffic(seen, px, is_child, sweep.direction):
+            send(HUB, nodes[a], "avoid")
+            send(HUB, nodes[b], "avoid2")
+        if sweep.shifting:
+            for k in seen.tolist():
+                send(HUB, nodes[k], "normal")
+
+    def _robots(self, tick: int) -> None:
+        r = self.sim.world.robots
+        net = self.sim.network
+        prox = r.prox.tolist()
+        wheels, failed = r.wheels, r.failed
+        for k in range(self.n):
+            if failed[k]:
+                continue
+            node = self.nodes[k]
+            msgs = net.inbox(node)
+            parent = self.parent[k]
+            if parent is None:
+                for m in msgs:
+                    if m.kind == "recruit":
+                        net.send(node, m.sender, "ack")
+                        self._join(k, m.sender)
+                        break
+                wheels[k] = self.rw.command(k, prox[k]) if self.fallen[k] else STOP
+                continue
+            orders = parse_orders(msgs, parent)
+            if any(m.kind == "lost_dismiss" for m in orders.other):
+                self._leave(k)
+            elif orders.heard:
+                self.silent[k] = 0
+            else:
+                self.silent[k] += 1
+                if self.silent[k] >= LOST_TICKS:
+                    net.send(node, parent, "lost_bye")
+                    self._leave(k)
+            if self.parent[k] is None:
+                wheels[k] = self.rw.command(k, prox[k]) if self.fallen[k] else STOP
+            else:
+                wheels[k] = self.rules.command(k, tick, prox[k], orders)
+
+    def _join(self, k: int, parent: str) -> None:
+        self.parent[k] = parent
+        self.silent[k] = 0
+        self.fallen[k] = False
+        self.rules.reset(k)
+
+    def _leave(self, k: int) -> None:
+        self.parent[k] = None
+        if self.opts["fallback_random_walk"]:
+            self.fallen[k] = True
+            self.ever_fallen.add(k)
+
+    # ---------------------------------------------------------------- loop functions
+    def post_step(self, tick: int) -> None:
+        """The formations' reflection window, then the slot-tracking bookkeeping."""
+        sim = self.sim
+        r, f = sim.world.robots, sim.field
+        self.boundary.apply(reflect, r.pos, r.yaw, r.failed, f.half_w, f.half_h,
+                            sim.rngs["behaviour"], tick)
+        if tick <= self.warmup_ticks:
+            return
+        live = ~r.failed
+        self.fallback_ticks += sum(1 for k in range(self.n) if self.fallen[k] and live[k])
+        if not self.hub_alive:
+            return
+        connected = np.flatnonzero((self.slot_of >= 0) & live & np.array(
+            [p is not None for p in self.parent]))
+        if len(connected):
+            u = sim.world.uavs
+            c, s = math.cos(u.yaw[0]), math.sin(u.yaw[0])
+            by = self.slots_px[self.slot_of[connected]] * self.mpp
+            sx, sy = u.pos[0, 0] - s * by, u.pos[0, 1] + c * by
+            self.slot_errors.append(np.hypot(r.pos[connected, 0] - sx, r.pos[connected, 1] - sy))
+
+    def finished(self, step: int) -> bool:
+        """The brain's last pass is over; after a hub loss, see ``after_hub_loss``."""
+        if self.hub_alive:
+            return self.sweep.done
+        if self.opts["after_hub_loss"] == "stagnation":
+            return self.sim.recorder.stagnant_for() >= K3
+        return self.planned_end is not None and step >= self.planned_end
+
+    # ------------------------------------------------------------- topology and faults
+    def uav_for_role(self, role: str) -> str | None:
+        """u0 is both the hub and the brain while it is alive."""
+        return HUB if role in ("hub", "brain") and self.hub_alive else None
+
+    def on_uav_failure(self, node: str) -> None:
+        """The hub is gone: its children hear nothing and fall back after 3 ticks."""
+        if node != HUB or not self.hub_alive:
+            return
+        self.planned_end = self._planned_end()
+        self.hub_alive = False
+        self.star.remove(HUB)
+        self.sim.world.uavs.vel[0] = 0.0
+
+    def _planned_end(self) -> int:
+        """Recorded step at which the brain's sweep would have ended (a dry run)."""
+        import copy
+
+        u = self.sim.world.uavs
+        sweep = copy.deepcopy(self.sweep)
+        x, y, z, yaw = float(u.pos[0, 0]), float(u.pos[0, 1]), float(u.z[0]), float(u.yaw[0])
+        vx, vy = float(u.vel[0, 0]), float(u.vel[0, 1])
+        c, s = math.cos(yaw), math.sin(yaw)
+        tick = self.sim.tick
+        limit = self.warmup_ticks + self.sim.scenario.max_ticks
+        while not sweep.done and tick < limit:
+            tick += 1
+            x += (c * vx - s * vy) * DT
+            y += (s * vx + c * vy) * DT
+            vx, vy = sweep.sense(HIGH_CAMERA, x, y, z, yaw, self.leds, tick)
+        return tick - self.warmup_ticks
+
+    def topology_graph(self):
+        """The star over the current children, with roles, positions and failures."""
+        w = self.sim.world
+        pos = {HUB: tuple(w.uavs.pos[0])}
+        pos.update({node: tuple(w.robots.pos[k]) for k, node in enumerate(self.nodes)})
+        g = self.star.graph(pos)
+        g.nodes[HUB]["brain"] = self.hub_alive
+        for k, node in enumerate(self.nodes):
+            g.nodes[node]["failed"] = bool(w.robots.failed[k])
+            if self.slot_of[k] < 0 and g.has_edge(HUB, node):
+                g.remove_edge(HUB, node)
+        return g
+
+    # ------------------------------------------------------------------------ results
+    def extra_results(self) -> dict[str, Any]:
+        """Slot-tracking error of connected robots and the random-walk fallback."""
+        errs = np.concatenate(self.slot_errors) if self.slot_errors else np.zeros(0)
+        return {
+            "slot_error_mean": float(errs.mean()) if len(errs) else 0.0,
+            "slot_error_p95": float(np.percentile(errs, 95)) if len(errs) else 0.0,
+            "fallback_robots": len(self.ever_fallen),
+            "fallback_robot_ticks": int(self.fallback_ticks),
+            "drive_msgs": int(self.sim.network.sent_by_kind.get("drive", 0)),
+            "drive_ticks": int(self.drive_ticks),
+        }
