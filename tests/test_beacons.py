@@ -189,6 +189,7 @@ def staged(n=8, **opts):
 def step(sim, tick):
     sim.network.deliver(tick)
     sim.approach.control(tick)
+    sim.network.end_tick(tick)
 
 
 def test_drive_messages_only_when_more_than_a_quarter_is_seen():
