@@ -1,0 +1,458 @@
+"""The result store of a sweep: Parquet tables in one folder, safe against crashes.
+
+A results folder holds::
+
+    manifest.json        config, versions, times, the ordered conditions
+    parts/*.parquet      finished trials, a few per file, written while the sweep runs
+    summaries.parquet    one row per trial                      (written at the end)
+    alpha.parquet        trial_id, step, alpha (%, float32)     (written at the end)
+    rho.parquet          trial_id, step, rho
+    cell_time.parquet    trial_id, rows, cols, cells (row-major list, int32)
+    events.parquet       trial_id, step, label
+
+Every file is written under a temporary name, synced and renamed into place, so a
+reader never sees half a file. While a sweep runs, or after it was killed, its trials
+live in ``parts/``; consolidation merges them into the tables and then removes them.
+The loaders read both, so they work at any moment, and keep one row per trial: a trial
+seen twice (killed between consolidation and clean-up, or a failed trial retried) keeps
+its ``ok`` row, else its first.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.compute as pc
+import pyarrow.parquet as pq
+
+from .errors import ConfigError
+
+MANIFEST = "manifest.json"
+PARTS = "parts"
+TABLES = ("alpha", "rho", "cell_time", "events", "summaries")
+"""Consolidated tables, in the order they are written (summaries last)."""
+META = ["trial_id", "condition_id", "replicate", "seed"]
+TAIL = ["status", "error"]
+SERIES = "__"
+"""Prefix of the per-trial series columns inside a part file."""
+
+
+# ---------------------------------------------------------------------- atomic files
+def _sync_replace(tmp: Path, path: Path) -> None:
+    os.replace(tmp, path)
+    try:  # make the rename itself durable
+        fd = os.open(path.parent, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def _tmp_name(path: Path) -> Path:
+    return path.with_name(f".{path.name}.{os.getpid()}.{time.monotonic_ns()}.tmp")
+
+
+def write_table_atomic(table: pa.Table, path: str | Path) -> Path:
+    """Write a Parquet file under a temporary name, fsync it, then rename it into place."""
+    path = Path(path)
+    tmp = _tmp_name(path)
+    try:
+        with open(tmp, "wb") as fh:
+            pq.write_table(table, fh)
+            fh.flush()
+            os.fsync(fh.fileno())
+        _sync_replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return path
+
+
+def write_json_atomic(data: dict, path: str | Path) -> Path:
+    """Write a JSON file atomically (temp file, fsync, rename)."""
+    path = Path(path)
+    tmp = _tmp_name(path)
+    try:
+        with open(tmp, "w") as fh:
+            json.dump(data, fh, indent=2, default=str)
+            fh.write("\n")
+            fh.flush()
+            os.fsync(fh.fileno())
+        _sync_replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return path
+
+
+# ------------------------------------------------------------------------ part files
+def _column(values: list) -> pa.Array:
+    """An Arrow column; values of mixed types fall back to their JSON text."""
+    try:
+        return pa.array(values)
+    except (pa.ArrowInvalid, pa.ArrowTypeError, TypeError, ValueError):
+        return pa.array([v if v is None or isinstance(v, str) else json.dumps(v, default=str)
+                         for v in values], type=pa.string())
+
+
+def _series_columns(records: list[dict]) -> dict[str, pa.Array]:
+    def lists(key, typ):
+        return pa.array([None if r.get(key) is None else np.asarray(r[key]) for r in records],
+                        type=pa.list_(typ))
+
+    shapes = [None if r.get("cell_time") is None else r["cell_time"].shape for r in records]
+    return {
+        f"{SERIES}alpha": lists("alpha", pa.float32()),
+        f"{SERIES}cell_rows": pa.array([s and s[0] for s in shapes], type=pa.int32()),
+        f"{SERIES}cell_cols": pa.array([s and s[1] for s in shapes], type=pa.int32()),
+        f"{SERIES}cells": pa.array([None if r.get("cell_time") is None
+                                    else np.asarray(r["cell_time"]).ravel() for r in records],
+                                   type=pa.list_(pa.int32())),
+        f"{SERIES}rho_step": lists("rho_step", pa.int32()),
+        f"{SERIES}rho": lists("rho", pa.float64()),
+        f"{SERIES}event_step": lists("event_step", pa.int32()),
+        f"{SERIES}event_label": pa.array([r.get("event_label") for r in records],
+                                         type=pa.list_(pa.string())),
+    }
+
+
+def part_table(records: list[dict]) -> pa.Table:
+    """One part file's table: a row per trial, summary columns plus series lists.
+
+    Each record has ``row`` (flat dict of the summary row) and optional ``alpha``,
+    ``cell_time``, ``rho_step``, ``rho``, ``event_step``, ``event_label``.
+    """
+    keys: list[str] = []
+    for r in records:
+        keys.extend(k for k in r["row"] if k not in keys)
+    cols = {k: _column([r["row"].get(k) for r in records]) for k in keys}
+    cols.update(_series_columns(records))
+    return pa.table(cols)
+
+
+def _expand_lists(ids: pa.ChunkedArray, lists: pa.ChunkedArray, name: str,
+                  steps: pa.ChunkedArray | None = None) -> pa.Table:
+    """Long table (trial_id, step, name) from a list column; step is 1.. unless given."""
+    lengths = pc.fill_null(pc.list_value_length(lists), 0).to_numpy().astype(np.int64)
+    values = pc.list_flatten(lists)
+    trial = np.repeat(ids.to_numpy(zero_copy_only=False), lengths)
+    if steps is None:
+        starts = np.repeat(np.cumsum(lengths) - lengths, lengths)
+        step = (np.arange(lengths.sum()) - starts + 1).astype(np.int32)
+    else:
+        step = pc.list_flatten(steps)
+    return pa.table({"trial_id": pa.array(trial, type=pa.string()), "step": step,
+                     name: values})
+
+
+def _part_views(table: pa.Table) -> dict[str, pa.Table]:
+    """Split a part table into the consolidated tables' shapes."""
+    ids = table["trial_id"]
+    views = {"summaries": table.select([c for c in table.column_names
+                                        if not c.startswith(SERIES)])}
+    views["alpha"] = _expand_lists(ids, table[f"{SERIES}alpha"], "alpha")
+    views["rho"] = _expand_lists(ids, table[f"{SERIES}rho"], "rho", table[f"{SERIES}rho_step"])
+    views["events"] = _expand_lists(ids, table[f"{SERIES}event_label"], "label",
+                                    table[f"{SERIES}event_step"])
+    has_cells = pc.is_valid(table[f"{SERIES}cells"])
+    cells = table.filter(has_cells)
+    views["cell_time"] = pa.table({"trial_id": cells["trial_id"].cast(pa.string()),
+                                   "rows": cells[f"{SERIES}cell_rows"],
+                                   "cols": cells[f"{SERIES}cell_cols"],
+                                   "cells": cells[f"{SERIES}cells"]})
+    return views
+
+
+# ------------------------------------------------------------------------- reading
+def _part_files(root: Path) -> list[Path]:
+    return sorted((root / PARTS).glob("*.parquet"))
+
+
+def _all_sources(root: Path) -> dict[str, list[pa.Table]]:
+    """Every kind's tables: the consolidated file first, then the parts in write order."""
+    out: dict[str, list[pa.Table]] = {kind: [] for kind in TABLES}
+    for kind in TABLES:
+        path = root / f"{kind}.parquet"
+        if path.is_file():
+            out[kind].append(pq.read_table(path))
+    for part in _part_files(root):
+        for kind, view in _part_views(pq.read_table(part)).items():
+            out[kind].append(view)
+    return out
+
+
+def _sources(root: Path, kind: str) -> list[pa.Table]:
+    """Tables of one kind: the consolidated file first, then the parts in write order."""
+    out = []
+    path = root / f"{kind}.parquet"
+    if path.is_file():
+        out.append(pq.read_table(path))
+    for part in _part_files(root):
+        out.append(_part_views(pq.read_table(part))[kind])
+    return out
+
+
+def _read_manifest(root: Path) -> dict:
+    path = root / MANIFEST
+    return json.loads(path.read_text()) if path.is_file() else {}
+
+
+def _check_folder(root: Path) -> Path:
+    root = Path(root)
+    if not (root / MANIFEST).is_file() and not (root / "summaries.parquet").is_file() \
+            and not _part_files(root):
+        raise ConfigError(str(root), "not a commsim results folder (no manifest.json)")
+    return root
+
+
+def _trial_order(summaries: pd.DataFrame, manifest: dict) -> pd.DataFrame:
+    """Rows in the sweep's order: condition as listed in the manifest, then replicate."""
+    rank = {c["condition_id"]: k for k, c in enumerate(manifest.get("conditions", []))}
+    key = summaries["condition_id"].map(rank).fillna(len(rank)).astype(np.int64)
+    return (summaries.assign(_rank=key)
+            .sort_values(["_rank", "condition_id", "replicate", "trial_id"], kind="stable")
+            .drop(columns="_rank").reset_index(drop=True))
+
+
+def _column_order(df: pd.DataFrame, manifest: dict) -> list[str]:
+    """META, condition keys, then the other columns by first non-null row, then TAIL."""
+    cond = [c for c in manifest.get("condition_keys", []) if c in df.columns]
+    head = [c for c in META if c in df.columns] + cond
+    rest = [c for c in df.columns if c not in head and c not in TAIL]
+    first = {c: (df[c].notna().to_numpy().argmax() if df[c].notna().any() else len(df), k)
+             for k, c in enumerate(rest)}
+    rest.sort(key=first.__getitem__)
+    return head + rest + [c for c in TAIL if c in df.columns]
+
+
+def _merge_summaries(tables: list[pa.Table], manifest: dict) -> pd.DataFrame:
+    frames = [t.to_pandas().assign(_src=k) for k, t in enumerate(tables) if t.num_rows]
+    if not frames:
+        return pd.DataFrame(columns=META + manifest.get("condition_keys", []) + TAIL)
+    df = pd.concat(frames, ignore_index=True)
+    df["_bad"] = (df["status"] != "ok").astype(int)
+    df = (df.sort_values(["_bad", "_src"], kind="stable")
+          .drop_duplicates("trial_id", keep="first").drop(columns=["_bad", "_src"]))
+    df = _trial_order(df, manifest)
+    return df[_column_order(df, manifest)]
+
+
+def _merge_series(tables: list[pa.Table], order: list[str]) -> pa.Table:
+    """Concatenate, keeping each trial's rows from the first table that has it."""
+    seen: set[str] = set()
+    kept = []
+    for t in tables:
+        if not t.num_rows:
+            continue
+        ids = t["trial_id"]
+        if seen:
+            t = t.filter(pc.invert(pc.is_in(ids, value_set=pa.array(sorted(seen),
+                                                                     type=ids.type))))
+        kept.append(t)
+        seen.update(pc.unique(t["trial_id"]).to_pylist())
+    if not kept:
+        return None
+    t = pa.concat_tables(kept, promote_options="default")
+    rank = pc.index_in(t["trial_id"], value_set=pa.array(order, type=pa.string()))
+    t = t.append_column("_rank", pc.fill_null(rank, len(order)))
+    keys = [("_rank", "ascending")] + ([("step", "ascending")] if "step" in t.column_names
+                                       else [])
+    return t.sort_by(keys).drop_columns(["_rank"])
+
+
+def _series(root: Path, kind: str) -> pa.Table | None:
+    root = _check_folder(root)
+    order = load_summaries(root)["trial_id"].tolist()
+    return _merge_series(_sources(root, kind), order)
+
+
+def load_manifest(results_dir: str | Path) -> dict:
+    """The sweep's manifest: config, versions, times, conditions and trial counts.
+
+    Raises
+    ------
+    ConfigError
+        If the folder has no ``manifest.json``.
+    """
+    path = Path(results_dir) / MANIFEST
+    if not path.is_file():
+        raise ConfigError(str(results_dir), "not a commsim results folder (no manifest.json)")
+    return json.loads(path.read_text())
+
+
+def load_summaries(results_dir: str | Path) -> pd.DataFrame:
+    """One row per trial, in the sweep's order.
+
+    Columns: ``trial_id, condition_id, replicate, seed``, one per condition key
+    (dotted names), every key of the trials' summaries (a union: approaches may add
+    keys), then ``status`` (``ok`` or ``failed``) and ``error`` (traceback text).
+    Works on a finished, running or killed sweep.
+
+    Examples
+    --------
+    >>> df = load_summaries("results/smoke")  # doctest: +SKIP
+    >>> df.groupby("approach")["alpha"].mean()  # doctest: +SKIP
+    """
+    root = _check_folder(results_dir)
+    return _merge_summaries(_sources(root, "summaries"), _read_manifest(root))
+
+
+def _with_conditions(df: pd.DataFrame, root: Path) -> pd.DataFrame:
+    manifest = _read_manifest(root)
+    summ = load_summaries(root)
+    cols = [c for c in ["trial_id", "condition_id", "replicate"]
+            + manifest.get("condition_keys", []) if c in summ.columns]
+    return df.merge(summ[cols], on="trial_id", how="left", sort=False)
+
+
+def load_alpha(results_dir: str | Path, conditions: bool = True) -> pd.DataFrame:
+    """Completeness per recorded step, long: ``trial_id, step, alpha`` (float32, %).
+
+    With ``conditions`` (default) the condition columns of :func:`load_summaries`
+    (``condition_id``, ``replicate`` and the condition keys) are joined on. Failed
+    trials have no rows.
+    """
+    return _long(results_dir, "alpha", ["trial_id", "step", "alpha"], conditions)
+
+
+def load_rho(results_dir: str | Path, conditions: bool = True) -> pd.DataFrame:
+    """Uniformity every 100 recorded steps, long: ``trial_id, step, rho``."""
+    return _long(results_dir, "rho", ["trial_id", "step", "rho"], conditions)
+
+
+def load_events(results_dir: str | Path) -> pd.DataFrame:
+    """Timed events of every trial (faults...), long: ``trial_id, step, label``."""
+    return _long(results_dir, "events", ["trial_id", "step", "label"], False)
+
+
+def _long(results_dir, kind: str, columns: list[str], conditions: bool) -> pd.DataFrame:
+    root = _check_folder(results_dir)
+    t = _series(root, kind)
+    df = pd.DataFrame(columns=columns) if t is None else t.to_pandas()
+    return _with_conditions(df, root) if conditions else df
+
+
+def load_cell_time(results_dir: str | Path) -> dict[str, np.ndarray]:
+    """Cell-time matrices: ``trial_id`` -> 2-D int32 array (ticks per cell, row-major as
+    :attr:`commsim.engine.TrialResult.cell_time`). Failed trials are absent."""
+    t = _series(_check_folder(results_dir), "cell_time")
+    if t is None:
+        return {}
+    out = {}
+    for tid, rows, cols, cells in zip(t["trial_id"].to_pylist(), t["rows"].to_pylist(),
+                                      t["cols"].to_pylist(), t["cells"].to_pylist(),
+                                      strict=True):
+        out[tid] = np.asarray(cells, dtype=np.int32).reshape(rows, cols)
+    return out
+
+
+# ------------------------------------------------------------------------- writing
+class ResultStore:
+    """The writer side of a results folder, used by :func:`commsim.sweep.run_sweep`."""
+
+    def __init__(self, root: str | Path):
+        self.root = Path(root)
+        self._seq = 0
+
+    @property
+    def parts(self) -> Path:
+        """Folder of the chunk files."""
+        return self.root / PARTS
+
+    def existing_manifest(self) -> dict | None:
+        """The manifest already in the folder, or None for a new or empty folder.
+
+        Raises
+        ------
+        ConfigError
+            If the folder holds files but is not a results folder.
+        """
+        if (self.root / MANIFEST).is_file():
+            return json.loads((self.root / MANIFEST).read_text())
+        if self.root.exists() and any(self.root.iterdir()):
+            raise ConfigError("out", f"{self.root} exists and is not a commsim results folder")
+        return None
+
+    def write_manifest(self, manifest: dict) -> None:
+        """Create the folder if needed and write the manifest atomically."""
+        self.parts.mkdir(parents=True, exist_ok=True)
+        write_json_atomic(manifest, self.root / MANIFEST)
+
+    def completed(self, retry_failed: bool = False) -> set[str]:
+        """trial_ids that already have a row (only ``ok`` rows with ``retry_failed``)."""
+        if not (self.root / MANIFEST).is_file():
+            return set()
+        df = load_summaries(self.root)
+        if retry_failed:
+            df = df[df["status"] == "ok"]
+        return set(df["trial_id"])
+
+    def write_part(self, records: list[dict]) -> Path | None:
+        """Write finished trials as one chunk file (atomically); None if no records."""
+        if not records:
+            return None
+        self._seq += 1
+        name = f"{time.time_ns():020d}-{os.getpid()}-{self._seq:06d}.parquet"
+        return write_table_atomic(part_table(records), self.parts / name)
+
+    def consolidate(self) -> None:
+        """Merge the consolidated tables and the parts into the tables, then drop parts.
+
+        Each table is replaced atomically, summaries last; a crash in between leaves
+        duplicates that the loaders resolve, never a loss.
+        """
+        manifest = _read_manifest(self.root)
+        sources = _all_sources(self.root)
+        summaries = _merge_summaries(sources["summaries"], manifest)
+        order = summaries["trial_id"].tolist()
+        for kind in TABLES[:-1]:
+            t = _merge_series(sources[kind], order)
+            if t is not None:
+                write_table_atomic(t, self.root / f"{kind}.parquet")
+        table = pa.Table.from_pandas(summaries, preserve_index=False)
+        table = table.replace_schema_metadata({"condition_keys": json.dumps(
+            manifest.get("condition_keys", []))})
+        write_table_atomic(table, self.root / "summaries.parquet")
+        for part in _part_files(self.root):
+            part.unlink(missing_ok=True)
+
+
+class PartWriter:
+    """Buffers finished trials and writes them as chunk files.
+
+    A chunk is written once ``chunk_trials`` trials are buffered or the oldest has
+    waited ``flush_seconds``; a ``kill -9`` loses at most the trials in flight and
+    those buffered.
+    """
+
+    def __init__(self, store: ResultStore, chunk_trials: int = 8, flush_seconds: float = 1.0):
+        self.store = store
+        self.chunk_trials = max(1, int(chunk_trials))
+        self.flush_seconds = float(flush_seconds)
+        self._buf: list[dict[str, Any]] = []
+        self._since = 0.0
+
+    def add(self, record: dict) -> None:
+        """Buffer one finished trial, flushing when due."""
+        if not self._buf:
+            self._since = time.monotonic()
+        self._buf.append(record)
+        self.maybe_flush()
+
+    def maybe_flush(self) -> None:
+        """Flush if the buffer is full or old enough."""
+        if self._buf and (len(self._buf) >= self.chunk_trials
+                          or time.monotonic() - self._since >= self.flush_seconds):
+            self.flush()
+
+    def flush(self) -> None:
+        """Write the buffered trials now."""
+        buf, self._buf = self._buf, []
+        self.store.write_part(buf)
