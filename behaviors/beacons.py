@@ -30,7 +30,7 @@ import math
 import numpy as np
 
 from commsim.approach import Approach
-from commsim.camera import BEACON_CAMERA, TAG_HALF, detect_all
+from commsim.camera import BEACON_CAMERA, TAG_HALF, TagDetector
 from commsim.errors import ConfigError
 from commsim.registry import register
 from commsim.rng import make_rng
@@ -181,6 +181,8 @@ class Beacons(Approach):
         self.threshold = t if t is not None else THRESHOLD_SHARE * n
         self.turn_dir = np.zeros(n, dtype=np.int64)
         self.pixels_per_m = BEACON_CAMERA.focal / BEACON_CAMERA.depth(BEACON_Z)
+        self.detector = TagDetector(BEACON_CAMERA, len(self.beacon_ids), n, sim.world.obstacles,
+                                    self.opts["corner_occlusion"])
         # counters
         self.drive_received = 0
         self.influenced_ticks = 0
@@ -201,13 +203,14 @@ class Beacons(Approach):
         sim = self.sim
         r, u = sim.world.robots, sim.world.uavs
         live = ~u.failed
-        seen, bx, by = detect_all(BEACON_CAMERA, u.pos, u.yaw, u.z, r.pos, r.yaw,
-                                  sim.world.obstacles, live, self.opts["corner_occlusion"])
+        seen, bx, by, counts = self.detector(u.pos, u.yaw, u.z, r.pos, r.yaw, live)
         self.links.update(seen)
-        counts = seen.sum(axis=1)
-        self.live_beacon_ticks += int(live.sum())
-        self.detections += int(counts.sum())
-        driving = np.flatnonzero(live & (counts > self.threshold)).tolist()
+        counts = counts.tolist()
+        live_now = live.tolist()
+        self.live_beacon_ticks += sum(live_now)
+        self.detections += sum(counts)
+        threshold = self.threshold
+        driving = [a for a, c in enumerate(counts) if live_now[a] and c > threshold]
         if not driving:
             return
         scale, front = self.pixels_per_m, TAG_HALF * self.pixels_per_m

@@ -192,10 +192,13 @@ def _point_occluded(tx, ty, ux, uy, depth, ox, oy, oc, os_, x0, y0, nx, ny, cell
 
 @njit(cache=True)
 def _detect_all(focal, near, far, upos, uyaw, udepth, ulive, pos, yaw, corners, ox, oy, oc,
-                os_, x0, y0, nx, ny, cell, start, items, half, seen, bxs, bys):
+                os_, x0, y0, nx, ny, cell, start, items, half, seen, bxs, bys, counts):
     m, n = upos.shape[0], pos.shape[0]
     tan_max = math.tan(MAX_TAG_ANGLE)
     for a in range(m):
+        counts[a] = 0
+        for k in range(n):
+            seen[a, k] = False
         if not ulive[a]:
             continue
         d = udepth[a]
@@ -231,7 +234,9 @@ def _detect_all(focal, near, far, upos, uyaw, udepth, ulive, pos, yaw, corners, 
                 else:
                     hidden = _point_occluded(pos[k, 0], pos[k, 1], ux, uy, d, ox, oy, oc, os_,
                                              x0, y0, nx, ny, cell, start, items, half)
-            seen[a, k] = not hidden
+            if not hidden:
+                seen[a, k] = True
+                counts[a] += 1
 
 
 def detect_all(camera: Camera, upos: np.ndarray, uyaw: np.ndarray, uz: np.ndarray,
@@ -262,6 +267,10 @@ def detect_all(camera: Camera, upos: np.ndarray, uyaw: np.ndarray, uz: np.ndarra
     bx, by : numpy.ndarray, shape (M, N)
         Robot offsets in each UAV's body frame (m); meaningful where ``seen``.
 
+    See Also
+    --------
+    TagDetector : the same with reused buffers, for per-tick use.
+
     Examples
     --------
     >>> seen, bx, by = detect_all(BEACON_CAMERA, np.zeros((1, 2)), np.zeros(1),
@@ -270,24 +279,63 @@ def detect_all(camera: Camera, upos: np.ndarray, uyaw: np.ndarray, uz: np.ndarra
     >>> seen.tolist()
     [[True, False]]
     """
-    m, n = len(uyaw), len(yaw)
-    seen = np.zeros((m, n), dtype=np.bool_)
-    bx = np.zeros((m, n))
-    by = np.zeros((m, n))
-    if m == 0 or n == 0:
-        return seen, bx, by
-    depth = np.asarray(uz, dtype=np.float64) - camera.mount - TAG_Z
-    ulive = np.ones(m, dtype=np.bool_) if live is None else np.asarray(live, dtype=np.bool_)
-    if obstacles is None:
-        ob = (_NO_F, _NO_F, _NO_F, _NO_F, 0.0, 0.0, 0, 0, 1.0, _NO_START, _NO_I)
-    else:
-        ob = obstacles.args()
-    _detect_all(float(camera.focal), float(camera.near), float(camera.far),
-                np.ascontiguousarray(upos, dtype=np.float64),
-                np.ascontiguousarray(uyaw, dtype=np.float64), depth, ulive,
-                np.ascontiguousarray(pos, dtype=np.float64),
-                np.ascontiguousarray(yaw, dtype=np.float64), corners, *ob, HALF, seen, bx, by)
+    det = TagDetector(camera, len(uyaw), len(yaw), obstacles, corners)
+    seen, bx, by, _ = det(upos, uyaw, uz, pos, yaw, live)
     return seen, bx, by
+
+
+class TagDetector:
+    """:func:`detect_all` for a fixed number of UAVs and robots, with reused buffers.
+
+    Calling it returns ``(seen, bx, by, counts)``, where ``counts[a]`` is the number of
+    tags UAV a detects. The arrays are overwritten by the next call: copy what must
+    outlive the tick.
+
+    Examples
+    --------
+    >>> det = TagDetector(BEACON_CAMERA, 1, 2)
+    >>> seen, bx, by, counts = det(np.zeros((1, 2)), np.zeros(1), np.array([0.3]),
+    ...                            np.array([[0.5, 0.0], [0.0, -0.5]]), np.zeros(2))
+    >>> counts.tolist(), by[0].tolist()
+    ([2], [0.0, -0.5])
+    """
+
+    def __init__(self, camera: Camera, n_uavs: int, n_robots: int,
+                 obstacles: ObstacleIndex | None = None, corners: bool = True):
+        self.camera = camera
+        self.corners = bool(corners)
+        self.seen = np.zeros((n_uavs, n_robots), dtype=np.bool_)
+        self.bx = np.zeros((n_uavs, n_robots))
+        self.by = np.zeros((n_uavs, n_robots))
+        self.counts = np.zeros(n_uavs, dtype=np.int64)
+        self._all_live = np.ones(n_uavs, dtype=np.bool_)
+        if obstacles is None:
+            self._ob = (_NO_F, _NO_F, _NO_F, _NO_F, 0.0, 0.0, 0, 0, 1.0, _NO_START, _NO_I)
+        else:
+            self._ob = obstacles.args()
+        self._cam = (float(camera.focal), float(camera.near), float(camera.far))
+        self._offset = camera.mount + TAG_Z
+
+    def __call__(self, upos: np.ndarray, uyaw: np.ndarray, uz: np.ndarray, pos: np.ndarray,
+                 yaw: np.ndarray, live: np.ndarray | None = None):
+        """Detect; returns ``(seen, bx, by, counts)`` (buffers reused on the next call)."""
+        if self.seen.size:
+            depth = np.subtract(uz, self._offset, dtype=np.float64)
+            _detect_all(*self._cam, _f64(upos), _f64(uyaw), depth,
+                        self._all_live if live is None else live.astype(np.bool_, copy=False),
+                        _f64(pos), _f64(yaw), self.corners, *self._ob, HALF, self.seen,
+                        self.bx, self.by, self.counts)
+        else:
+            self.seen[:] = False
+            self.counts[:] = 0
+        return self.seen, self.bx, self.by, self.counts
+
+
+def _f64(a: np.ndarray) -> np.ndarray:
+    """``a`` as a C-contiguous float64 array, without a copy when it already is one."""
+    if a.dtype == np.float64 and a.flags.c_contiguous:
+        return a
+    return np.ascontiguousarray(a, dtype=np.float64)
 
 
 _NO_F = np.zeros(0)
