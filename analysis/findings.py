@@ -1,0 +1,255 @@
+"""Findings of the communication studies, computed from the data and never written by hand.
+
+Each function turns a table of trial summaries into (a) a tidy table of the numbers it
+uses and (b) sentences that quote only those numbers: a mean with its 95 % CI and n, or a
+test with its p-value. The report prints both, so every sentence can be checked against a
+table row (``tests/test_findings.py`` does exactly that).
+
+Three shapes of question cover the shipped studies:
+
+* :func:`degradation` — a metric against a network parameter (loss, latency) per approach,
+  and the first level at which a supervised approach is no better than the random walk;
+* :func:`scaling` — network load (queue peak, latency, drops) and coverage against N, and
+  the first N at which a node's send queue overflows;
+* :func:`failure_effects` — what a UAV failure costs against the same approach without it,
+  and how long the SoNS takes to re-form.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+from scipy import stats
+
+from .results import approach_label
+from .stats import describe
+
+SIGNIFICANCE = 0.05
+BASELINE_APPROACH = "random_walk"
+METRIC_NAMES = {"alpha": "completeness α (%)", "rho": "uniformity ρ", "T": "sweep time T (ticks)",
+                "queue_peak": "peak send queue (messages)", "latency_mean": "mean latency (ticks)",
+                "msgs_dropped_queue_overflow": "queue-overflow drops per trial",
+                "msgs_dropped": "dropped messages per trial",
+                "slot_error_mean": "mean slot error (m)",
+                "slot_error_p95": "95th percentile slot error (m)",
+                "reform_ticks": "re-formation time (ticks)",
+                "fallback_robots": "robots fallen back to the random walk",
+                "fallback_robot_ticks": "robot-ticks in the random walk"}
+
+
+@dataclass
+class Findings:
+    """Sentences and the table whose numbers they quote."""
+
+    sentences: list[str] = field(default_factory=list)
+    table: pd.DataFrame = field(default_factory=pd.DataFrame)
+
+
+def fmt(x: float, digits: int = 2) -> str:
+    """A number as the findings print it (also used to match sentences to tables)."""
+    if x is None or (isinstance(x, float) and not math.isfinite(x)):
+        return "n/a"
+    return f"{x:.{digits}f}"
+
+
+def fmt_p(p: float) -> str:
+    """A p-value: three significant digits, or '< 0.001'."""
+    if not math.isfinite(p):
+        return "n/a"
+    return "< 0.001" if p < 0.001 else f"{p:.3f}"
+
+
+def mean_ci(row, digits: int = 2) -> str:
+    """'M (95 % CI lo–hi, n = k)' from a table row with mean, ci_lo, ci_hi, n."""
+    return (f"{fmt(row['mean'], digits)} (95 % CI {fmt(row['ci_lo'], digits)} to "
+            f"{fmt(row['ci_hi'], digits)}, n = {int(row['n'])})")
+
+
+def _value_label(v) -> str:
+    if isinstance(v, float) and v.is_integer():
+        return str(int(v))
+    return str(v)
+
+
+def _mwu(x: np.ndarray, y: np.ndarray) -> float:
+    if len(x) < 2 or len(y) < 2:
+        return float("nan")
+    if np.ptp(np.r_[x, y]) == 0:
+        return 1.0
+    return float(stats.mannwhitneyu(x, y, alternative="two-sided").pvalue)
+
+
+def describe_by(df: pd.DataFrame, by: Sequence[str], metric: str) -> pd.DataFrame:
+    """Mean, 95 % CI and n of ``metric`` for every group of ``by`` (ok trials only)."""
+    rows = []
+    ok = df[df.get("status", "ok") == "ok"] if "status" in df else df
+    for keys, g in ok.groupby(list(by), sort=True, dropna=False):
+        keys = keys if isinstance(keys, tuple) else (keys,)
+        if metric not in g:
+            continue
+        d = describe(pd.to_numeric(g[metric], errors="coerce"))
+        rows.append({**dict(zip(by, keys, strict=True)), "metric": metric, "n": d.n,
+                     "mean": d.mean, "sd": d.sd, "ci_lo": d.ci_lo, "ci_hi": d.ci_hi})
+    return pd.DataFrame(rows)
+
+
+def degradation(df: pd.DataFrame, key: str, metric: str = "alpha",
+                baseline: str = BASELINE_APPROACH) -> Findings:
+    """A metric against ``key`` per approach, and where each falls to the baseline's level.
+
+    An approach is "at the random-walk level" at the first ``key`` value where a two-sided
+    Mann–Whitney U test finds no difference from the random walk at that value
+    (p >= 0.05) or its mean is worse than the random walk's.
+    """
+    ok = df[df["status"] == "ok"] if "status" in df else df
+    table = describe_by(ok, ["approach", key], metric)
+    if table.empty:
+        return Findings([], table)
+    table["p_vs_baseline"] = np.nan
+    sentences = []
+    levels = sorted(table[key].unique())
+    base = {v: ok[(ok["approach"] == baseline) & (ok[key] == v)][metric].to_numpy(float)
+            for v in levels}
+    better_is_higher = metric != "T"
+    for appr, g in table.groupby("approach", sort=False):
+        g = g.sort_values(key)
+        first, last = g.iloc[0], g.iloc[-1]
+        label = approach_label(appr)
+        sentences.append(
+            f"{label}: {METRIC_NAMES.get(metric, metric)} is {mean_ci(first)} at {key} = "
+            f"{_value_label(first[key])} and {mean_ci(last)} at {key} = "
+            f"{_value_label(last[key])}.")
+        if appr == baseline or not any(len(b) for b in base.values()):
+            continue
+        reached = None
+        for idx, row in g.iterrows():
+            x = ok[(ok["approach"] == appr) & (ok[key] == row[key])][metric].to_numpy(float)
+            b = base.get(row[key], np.array([]))
+            p = _mwu(x, b)
+            table.loc[idx, "p_vs_baseline"] = p
+            worse = (np.mean(x) <= np.mean(b)) if better_is_higher else (np.mean(x) >= np.mean(b))
+            if reached is None and len(b) and (p >= SIGNIFICANCE or worse):
+                reached = (row, p, float(np.mean(b)))
+        if reached is not None:
+            row, p, mb = reached
+            sentences.append(
+                f"{label} falls to the random-walk level at {key} = {_value_label(row[key])}: "
+                f"{fmt(row['mean'])} against {fmt(mb)} (Mann–Whitney U p = {fmt_p(p)}).")
+        else:
+            ps = table.loc[g.index, "p_vs_baseline"]
+            sentences.append(
+                f"{label} stays above the random-walk level at every {key} tested "
+                f"(largest Mann–Whitney U p = {fmt_p(float(ps.max()))}).")
+    return Findings(sentences, table)
+
+
+def scaling(df: pd.DataFrame, key: str = "robots",
+            metrics: Sequence[str] = ("queue_peak", "latency_mean",
+                                      "msgs_dropped_queue_overflow", "alpha", "T")) -> Findings:
+    """Load and coverage against N per approach, and where a send queue first overflows."""
+    ok = df[df["status"] == "ok"] if "status" in df else df
+    parts = [describe_by(ok, ["approach", key], m) for m in metrics if m in ok]
+    table = pd.concat([p for p in parts if not p.empty], ignore_index=True) if parts else \
+        pd.DataFrame()
+    sentences = []
+    if table.empty:
+        return Findings(sentences, table)
+    for appr in table["approach"].unique():
+        label = approach_label(appr)
+        for m in metrics:
+            g = table[(table["approach"] == appr) & (table["metric"] == m)].sort_values(key)
+            if len(g) < 2:
+                continue
+            a, b = g.iloc[0], g.iloc[-1]
+            sentences.append(f"{label}: {METRIC_NAMES.get(m, m)} goes from {mean_ci(a)} at "
+                             f"N = {_value_label(a[key])} to {mean_ci(b)} at "
+                             f"N = {_value_label(b[key])}.")
+        over = table[(table["approach"] == appr)
+                     & (table["metric"] == "msgs_dropped_queue_overflow")].sort_values(key)
+        sat = over[over["mean"] > 0]
+        if len(over) and len(sat):
+            row = sat.iloc[0]
+            sentences.append(f"{label} saturates at N = {_value_label(row[key])}: the first size "
+                             f"with queue-overflow drops, {mean_ci(row)} per trial.")
+        elif len(over):
+            sentences.append(f"{label} never overflows a send queue up to "
+                             f"N = {_value_label(over[key].max())}.")
+    return Findings(sentences, table)
+
+
+def failure_label(value) -> str:
+    """Readable label of a ``faults.uav`` cell (a list of failures, or JSON of one)."""
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return "none"
+    if isinstance(value, str):
+        try:
+            value = json.loads(value)
+        except json.JSONDecodeError:
+            return value
+    if not value:
+        return "none"
+    parts = []
+    for f in value:
+        who = f.get("role") or f.get("id")
+        parts.append(f"{who} at step {f.get('step')}")
+    return "; ".join(parts)
+
+
+def failure_effects(df: pd.DataFrame, metrics: Sequence[str] = ("alpha", "rho"),
+                    group: Sequence[str] = ()) -> Findings:
+    """What each UAV failure costs against the same approach (and ``group``) without one.
+
+    The difference of means comes with Welch's 95 % CI; the Mann–Whitney U p-value tests
+    the two samples. Re-formation time and fallback counts are summarised where recorded.
+    """
+    ok = (df[df["status"] == "ok"] if "status" in df else df).copy()
+    if "faults.uav" not in ok:
+        return Findings([], pd.DataFrame())
+    ok["failure"] = [failure_label(v) for v in ok["faults.uav"]]
+    rows, sentences = [], []
+    keys = ["approach", *group]
+    for gkey, g in ok.groupby(keys, sort=True):
+        gkey = gkey if isinstance(gkey, tuple) else (gkey,)
+        ctx = dict(zip(keys, gkey, strict=True))
+        ref = g[g["failure"] == "none"]
+        where = "".join(f", {k} = {_value_label(v)}" for k, v in ctx.items() if k != "approach")
+        for fail, f in g[g["failure"] != "none"].groupby("failure", sort=True):
+            for m in metrics:
+                x, y = f[m].to_numpy(float), ref[m].to_numpy(float)
+                if len(x) < 2 or len(y) < 2:
+                    continue
+                diff = float(np.mean(x) - np.mean(y))
+                if np.ptp(np.r_[x, y]) == 0:
+                    lo = hi = diff
+                else:
+                    ci = stats.ttest_ind(x, y, equal_var=False).confidence_interval(0.95)
+                    lo, hi = float(ci.low), float(ci.high)
+                p = _mwu(x, y)
+                rows.append({**ctx, "failure": fail, "metric": m, "n_fail": len(x),
+                             "n_ref": len(y), "mean_fail": float(np.mean(x)),
+                             "mean_ref": float(np.mean(y)), "diff": diff, "ci_lo": lo,
+                             "ci_hi": hi, "p": p})
+                sentences.append(
+                    f"{approach_label(ctx['approach'])}{where}, {fail}: "
+                    f"{METRIC_NAMES.get(m, m)} {fmt(np.mean(x))} against {fmt(np.mean(y))} "
+                    f"without the failure (difference {fmt(diff)}, 95 % CI {fmt(lo)} to "
+                    f"{fmt(hi)}, n = {len(x)} and {len(y)}; Mann–Whitney U p = {fmt_p(p)}).")
+            for m in ("reform_ticks", "fallback_robots", "fallback_robot_ticks"):
+                if m not in f:
+                    continue
+                vals = pd.to_numeric(f[m], errors="coerce")
+                vals = vals[vals >= 0]
+                if len(vals) == 0:
+                    continue
+                d = describe(vals)
+                row = {"mean": d.mean, "ci_lo": d.ci_lo, "ci_hi": d.ci_hi, "n": d.n}
+                rows.append({**ctx, "failure": fail, "metric": m, "n_fail": d.n,
+                             "mean_fail": d.mean, "ci_lo": d.ci_lo, "ci_hi": d.ci_hi})
+                sentences.append(f"{approach_label(ctx['approach'])}{where}, {fail}: "
+                                 f"{METRIC_NAMES.get(m, m)} {mean_ci(row, 1)}.")
+    return Findings(sentences, pd.DataFrame(rows))

@@ -1,0 +1,157 @@
+"""Reports of the communication studies: computed findings first, then figures and tables.
+
+A study report is the general report (:mod:`analysis.report`) with a findings section in
+front and the figures that answer the study's question: degradation curves with CI bands,
+queue and latency against N, recovery-time distributions. Every findings sentence comes
+from :mod:`analysis.findings` and quotes a row of the table printed beneath it.
+"""
+
+from __future__ import annotations
+
+import shutil
+import tempfile
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import pandas as pd
+import seaborn as sns
+
+from . import figures
+from .document import Figure, Heading, Table, Text, to_html, to_markdown
+from .findings import Findings, degradation, failure_effects, fmt, fmt_p, scaling
+from .report import _replace_dir, analyse, build_blocks
+from .results import ResultSet, approach_label, approach_order
+
+STUDY_KIND = {"loss": "network.loss", "latency": "network.latency", "bottleneck": "robots",
+              "uav_failure": "faults.uav", "combined": "faults.uav"}
+
+
+def study_findings(results: ResultSet, study: str) -> list[tuple[str, Findings]]:
+    """The findings of ``study`` as (title, Findings) pairs."""
+    df = results.ok
+    out: list[tuple[str, Findings]] = []
+    if study in ("loss", "latency"):
+        key = STUDY_KIND[study]
+        kind_col = "network.loss_kind" if study == "loss" else "network.latency_kind"
+        kinds = df[kind_col].dropna().unique() if kind_col in df else ["all"]
+        for kind in kinds:
+            sub = df[df[kind_col] == kind] if kind_col in df else df
+            if study == "loss" and kind == "gilbert_elliott":
+                sub = sub.assign(**{key: _ge_rate(sub)})
+            for metric in ("alpha", "rho", "T"):
+                out.append((f"{metric} against {key} ({kind})", degradation(sub, key, metric)))
+        if study == "latency" and "slot_error_mean" in df:
+            for metric in ("slot_error_mean", "slot_error_p95"):
+                sub = df[df[metric].notna()] if metric in df else df
+                out.append((f"formation keeping: {metric}", degradation(sub, key, metric,
+                                                                      baseline="")))
+    elif study == "bottleneck":
+        out.append(("load and coverage against N", scaling(df, "robots")))
+    elif study == "uav_failure":
+        out.append(("cost of a UAV failure", failure_effects(df)))
+    elif study == "combined":
+        out.append(("UAV failure under loss", failure_effects(df, group=("network.loss",))))
+    return out
+
+
+def _ge_rate(df: pd.DataFrame) -> pd.Series:
+    """Stationary Gilbert–Elliott loss rate of each row (the matched mean rate)."""
+    gb, bg = df["network.ge_p_good_bad"].astype(float), df["network.ge_p_bad_good"].astype(float)
+    lg = df.get("network.ge_loss_good", pd.Series(0.0, index=df.index)).astype(float)
+    lb = df.get("network.ge_loss_bad", pd.Series(1.0, index=df.index)).astype(float)
+    pb = gb / (gb + bg)
+    return (pb * lb + (1 - pb) * lg).round(4)
+
+
+def _table_block(title: str, f: Findings) -> Table:
+    t = f.table.copy()
+    for c in t.columns:
+        if c.startswith("p"):
+            t[c] = [fmt_p(v) if isinstance(v, float) else v for v in t[c]]
+        elif t[c].dtype.kind == "f":
+            t[c] = [fmt(v) for v in t[c]]
+    if "approach" in t:
+        t["approach"] = [approach_label(a) for a in t["approach"]]
+    n = int(f.table["n"].sum()) if "n" in f.table else int(f.table.get("n_fail", pd.Series(
+        [0])).sum())
+    return Table(t, f"{title} (numbers quoted above; {n} trials in all)")
+
+
+def _curves(f: Findings, key: str, fig_dir: Path, name: str, title: str) -> Figure | None:
+    t = f.table
+    if t.empty or key not in t or t[key].nunique() < 2:
+        return None
+    approaches = approach_order(t["approach"])
+    metrics = list(dict.fromkeys(t["metric"]))
+    fig = figures.effect_plot(t, key, approaches, metrics=metrics, title=title)
+    path = figures.save(fig, fig_dir / f"{name}.png")
+    return Figure(path, f"{fig_dir.name}/{path.name}", f"{title}: mean with 95 % CI bars.")
+
+
+def _recovery(df: pd.DataFrame, fig_dir: Path) -> Figure | None:
+    if "reform_ticks" not in df or "faults.uav" not in df:
+        return None
+    from .findings import failure_label
+
+    d = df.assign(failure=[failure_label(v) for v in df["faults.uav"]])
+    d = d[(d["failure"] != "none") & (pd.to_numeric(d["reform_ticks"], errors="coerce") >= 0)]
+    if d.empty:
+        return None
+    fig, ax = plt.subplots(figsize=(8, 4))
+    sns.stripplot(data=d, x="failure", y="reform_ticks", hue="approach", ax=ax, dodge=True)
+    sns.boxplot(data=d, x="failure", y="reform_ticks", hue="approach", ax=ax,
+                fill=False, legend=False)
+    ax.set_xlabel("UAV failure")
+    ax.set_ylabel("ticks until the SoNS re-formed")
+    ax.set_title(f"Recovery time after a UAV failure (n = {len(d)} trials)")
+    fig.tight_layout()
+    path = figures.save(fig, fig_dir / "recovery.png")
+    return Figure(path, f"{fig_dir.name}/{path.name}", "Ticks from the failure until a new "
+                  "brain leads every surviving UAV, per trial.")
+
+
+def build_study_blocks(results: ResultSet, study: str, fig_dir: Path, title: str) -> list:
+    """Findings, study figures, then the general report's sections."""
+    fig_dir.mkdir(parents=True, exist_ok=True)
+    found = study_findings(results, study)
+    blocks: list = [Heading(title, 1), Heading("Findings")]
+    blocks.append(Text("Every sentence below is generated from the trial records: a mean with "
+                       "its 95 % CI and n, or a test with its p-value. The tables after them "
+                       "hold the same numbers."))
+    for _, f in found:
+        for s in f.sentences:
+            blocks.append(Text(f"- {s}"))
+    if not any(f.sentences for _, f in found):
+        blocks.append(Text("No findings: the study has no successful trials to compare."))
+    blocks.append(Heading("Study figures"))
+    key = STUDY_KIND.get(study, "")
+    for i, (name, f) in enumerate(found):
+        fig = _curves(f, key if key in f.table else "robots", fig_dir, f"study_{i}", name)
+        if fig is not None:
+            blocks.append(fig)
+    rec = _recovery(results.ok, fig_dir)
+    if rec is not None:
+        blocks.append(rec)
+    blocks.append(Heading("Findings tables"))
+    for name, f in found:
+        if not f.table.empty:
+            blocks.append(_table_block(name, f))
+    general = build_blocks(analyse(results, None, False), fig_dir, title)
+    return blocks + general[1:]
+
+
+def write_study_report(results: ResultSet, study: str, out: str | Path,
+                       title: str | None = None) -> Path:
+    """Write ``report.md``, ``report.html`` and ``figures/`` for a study, atomically."""
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    title = title or f"commsim study: {study}"
+    tmp = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.tmp."))
+    try:
+        blocks = build_study_blocks(results, study, tmp / "figures", title)
+        (tmp / "report.md").write_text(to_markdown(blocks), encoding="utf-8")
+        (tmp / "report.html").write_text(to_html(blocks, title), encoding="utf-8")
+        _replace_dir(tmp, out)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return out

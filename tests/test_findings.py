@@ -1,0 +1,73 @@
+import re
+
+import numpy as np
+import pandas as pd
+
+from analysis.findings import degradation, failure_effects, fmt, scaling
+
+
+def synthetic_loss(seed=0):
+    rng = np.random.default_rng(seed)
+    rows = []
+    for p in (0.0, 0.1, 0.3, 0.5):
+        for r in range(8):
+            rows.append({"approach": "random_walk", "network.loss": p, "status": "ok",
+                         "alpha": 93 + rng.normal(0, 1), "rho": -11.5, "T": 7600.0})
+            # a supervised approach that degrades linearly to the random-walk level at 0.5
+            rows.append({"approach": "centralized_formation", "network.loss": p,
+                         "status": "ok", "alpha": 100 - 14 * p + rng.normal(0, 0.5),
+                         "rho": -6 - 10 * p, "T": 4101.0})
+    return pd.DataFrame(rows)
+
+
+def test_degradation_sentences_quote_the_table():
+    f = degradation(synthetic_loss(), "network.loss", "alpha")
+    assert f.sentences
+    cells = {fmt(v) for c in ("mean", "ci_lo", "ci_hi") for v in f.table[c]}
+    levels = {str(v) for v in f.table["network.loss"]}
+    for s in f.sentences:
+        s = s.split("p = ")[0]  # p-values are checked by their own tests
+        for x in re.findall(r"-?\d+\.\d+", s):
+            assert x in cells or x in levels, (x, s)
+
+
+def test_degradation_finds_where_the_approach_reaches_the_random_walk():
+    f = degradation(synthetic_loss(), "network.loss", "alpha")
+    reach = [s for s in f.sentences if "falls to the random-walk level" in s]
+    assert len(reach) == 1 and "network.loss = 0.5" in reach[0]
+
+
+def test_degradation_without_a_drop_says_it_stays_above():
+    df = synthetic_loss()
+    df = df[df["network.loss"] < 0.4]
+    f = degradation(df, "network.loss", "alpha")
+    assert any("stays above the random-walk level" in s for s in f.sentences)
+
+
+def test_scaling_reports_saturation():
+    rows = []
+    for n in (8, 64, 512):
+        for r in range(4):
+            rows.append({"approach": "centralized_formation", "robots": n, "status": "ok",
+                         "queue_peak": float(max(0, n - 64)), "latency_mean": 1 + n / 64,
+                         "msgs_dropped_queue_overflow": float(100 * (n > 64) * (1 + r)),
+                         "alpha": 100.0, "T": 4101.0})
+    f = scaling(pd.DataFrame(rows))
+    sat = [s for s in f.sentences if "saturates" in s]
+    assert len(sat) == 1 and "N = 512" in sat[0]
+
+
+def test_failure_effects_difference_and_ci():
+    rows = []
+    rng = np.random.default_rng(1)
+    for r in range(10):
+        rows.append({"approach": "hybrid_formation", "faults.uav": "[]", "status": "ok",
+                     "alpha": 100 - abs(rng.normal(0, 0.2)), "rho": -6.4})
+        rows.append({"approach": "hybrid_formation", "faults.uav":
+                     '[{"step": 2000, "role": "brain"}]', "status": "ok",
+                     "alpha": 95 + rng.normal(0, 1), "rho": -7.5, "reform_ticks": 40.0 + r})
+    f = failure_effects(pd.DataFrame(rows))
+    a = f.table[(f.table["metric"] == "alpha")].iloc[0]
+    assert a["ci_lo"] < a["diff"] < a["ci_hi"] < 0
+    assert any("brain at step 2000" in s and fmt(a["diff"]) in s for s in f.sentences)
+    assert any("re-formation time" in s for s in f.sentences)
