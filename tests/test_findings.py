@@ -10,7 +10,7 @@ def synthetic_loss(seed=0):
     rng = np.random.default_rng(seed)
     rows = []
     for p in (0.0, 0.1, 0.3, 0.5):
-        for r in range(8):
+        for _ in range(8):
             rows.append({"approach": "random_walk", "network.loss": p, "status": "ok",
                          "alpha": 93 + rng.normal(0, 1), "rho": -11.5, "T": 7600.0})
             # a supervised approach that degrades linearly to the random-walk level at 0.5
