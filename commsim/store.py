@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import json
 import os
+import socket
 import time
 from pathlib import Path
 from typing import Any
@@ -35,6 +36,7 @@ import pyarrow.parquet as pq
 from .errors import ConfigError
 
 MANIFEST = "manifest.json"
+LOCK = "lock"
 PARTS = "parts"
 TABLES = ("alpha", "rho", "cell_time", "events", "summaries")
 """Consolidated tables, in the order they are written (summaries last)."""
@@ -152,22 +154,39 @@ def _expand_lists(ids: pa.ChunkedArray, lists: pa.ChunkedArray, name: str,
                      name: values})
 
 
-def _part_views(table: pa.Table) -> dict[str, pa.Table]:
-    """Split a part table into the consolidated tables' shapes."""
+def _part_view(table: pa.Table, kind: str) -> pa.Table:
+    """One consolidated table's shape from a part table."""
     ids = table["trial_id"]
-    views = {"summaries": table.select([c for c in table.column_names
-                                        if not c.startswith(SERIES)])}
-    views["alpha"] = _expand_lists(ids, table[f"{SERIES}alpha"], "alpha")
-    views["rho"] = _expand_lists(ids, table[f"{SERIES}rho"], "rho", table[f"{SERIES}rho_step"])
-    views["events"] = _expand_lists(ids, table[f"{SERIES}event_label"], "label",
-                                    table[f"{SERIES}event_step"])
-    has_cells = pc.is_valid(table[f"{SERIES}cells"])
-    cells = table.filter(has_cells)
-    views["cell_time"] = pa.table({"trial_id": cells["trial_id"].cast(pa.string()),
-                                   "rows": cells[f"{SERIES}cell_rows"],
-                                   "cols": cells[f"{SERIES}cell_cols"],
-                                   "cells": cells[f"{SERIES}cells"]})
-    return views
+    if kind == "summaries":
+        return table.select([c for c in table.column_names if not c.startswith(SERIES)])
+    if kind == "alpha":
+        return _expand_lists(ids, table[f"{SERIES}alpha"], "alpha")
+    if kind == "rho":
+        return _expand_lists(ids, table[f"{SERIES}rho"], "rho", table[f"{SERIES}rho_step"])
+    if kind == "events":
+        return _expand_lists(ids, table[f"{SERIES}event_label"], "label",
+                             table[f"{SERIES}event_step"])
+    cells = table.filter(pc.is_valid(table[f"{SERIES}cells"]))
+    return pa.table({"trial_id": cells["trial_id"].cast(pa.string()),
+                     "rows": cells[f"{SERIES}cell_rows"], "cols": cells[f"{SERIES}cell_cols"],
+                     "cells": cells[f"{SERIES}cells"]})
+
+
+PART_COLUMNS = {"alpha": ["alpha"], "rho": ["rho_step", "rho"],
+                "events": ["event_step", "event_label"],
+                "cell_time": ["cell_rows", "cell_cols", "cells"]}
+
+
+def _read_part(path: Path, kind: str | None = None) -> pa.Table:
+    """A part file, only the columns ``kind`` needs (all without ``kind``)."""
+    if kind is None:
+        return pq.read_table(path)
+    names = pq.read_schema(path).names
+    if kind == "summaries":
+        cols = [c for c in names if not c.startswith(SERIES)]
+    else:
+        cols = ["trial_id"] + [SERIES + c for c in PART_COLUMNS[kind]]
+    return pq.read_table(path, columns=cols)
 
 
 # ------------------------------------------------------------------------- reading
@@ -183,8 +202,9 @@ def _all_sources(root: Path) -> dict[str, list[pa.Table]]:
         if path.is_file():
             out[kind].append(pq.read_table(path))
     for part in _part_files(root):
-        for kind, view in _part_views(pq.read_table(part)).items():
-            out[kind].append(view)
+        table = _read_part(part)
+        for kind in TABLES:
+            out[kind].append(_part_view(table, kind))
     return out
 
 
@@ -195,7 +215,7 @@ def _sources(root: Path, kind: str) -> list[pa.Table]:
     if path.is_file():
         out.append(pq.read_table(path))
     for part in _part_files(root):
-        out.append(_part_views(pq.read_table(part))[kind])
+        out.append(_part_view(_read_part(part, kind), kind))
     return out
 
 
@@ -354,6 +374,24 @@ def load_cell_time(results_dir: str | Path) -> dict[str, np.ndarray]:
 
 
 # ------------------------------------------------------------------------- writing
+def _lock_alive(path: Path) -> bool:
+    """Whether the lock's process still runs (locks of other hosts count as alive)."""
+    try:
+        host, pid = path.read_text().split()
+        pid = int(pid)
+    except (OSError, ValueError):
+        return False
+    if host != socket.gethostname():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
 class ResultStore:
     """The writer side of a results folder, used by :func:`commsim.sweep.run_sweep`."""
 
@@ -376,9 +414,46 @@ class ResultStore:
         """
         if (self.root / MANIFEST).is_file():
             return json.loads((self.root / MANIFEST).read_text())
-        if self.root.exists() and any(self.root.iterdir()):
+        if self.root.exists() and any(p.name != LOCK and not (p.name == PARTS and p.is_dir()
+                                                              and not any(p.iterdir()))
+                                      for p in self.root.iterdir()):
             raise ConfigError("out", f"{self.root} exists and is not a commsim results folder")
         return None
+
+    def lock(self) -> None:
+        """Claim the folder for this process (a ``lock`` file holding host and pid).
+
+        A lock left by a process that is gone (a killed sweep) is taken over.
+
+        Raises
+        ------
+        ConfigError
+            If a live process on this host holds the lock.
+        """
+        self.root.mkdir(parents=True, exist_ok=True)
+        path = self.root / LOCK
+        me = f"{socket.gethostname()} {os.getpid()}"
+        for _ in range(2):
+            try:
+                fd = os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+            except FileExistsError:
+                if _lock_alive(path):
+                    raise ConfigError("out", f"{self.root} is in use by another sweep "
+                                             f"({path.read_text().strip()}); remove {path} "
+                                             "if it is not running") from None
+                path.unlink(missing_ok=True)
+                continue
+            with os.fdopen(fd, "w") as fh:
+                fh.write(me + "\n")
+            self._locked = True
+            return
+        raise ConfigError("out", f"cannot lock {self.root}")
+
+    def unlock(self) -> None:
+        """Release the lock taken by :meth:`lock`."""
+        if getattr(self, "_locked", False):
+            (self.root / LOCK).unlink(missing_ok=True)
+            self._locked = False
 
     def write_manifest(self, manifest: dict) -> None:
         """Create the folder if needed and write the manifest atomically."""

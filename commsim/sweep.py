@@ -584,15 +584,22 @@ def run_sweep(config: SweepConfig | str | Path, workers: int | None = None, sche
     trials = expand(config)
     store = ResultStore(config.out)
     manifest = _open_store(store, config, trials, resume)
-    store.write_manifest(manifest)
-    done = store.completed(retry_failed=retry_failed)
-    todo = [t for t in trials if t.trial_id not in done]
-    run = {"started": _now(), "workers": workers, "scheduler": _describe(scheduler),
-           "resumed": bool(resume), "skipped": len(trials) - len(todo)}
-    counts = _execute(todo, config, store, workers, scheduler, progress, chunk_trials,
-                      flush_seconds)
-    store.consolidate()
-    _finish_manifest(store, manifest, run, counts, len(trials))
+    store.lock()
+    try:
+        store.write_manifest(manifest)
+        done = store.completed(retry_failed=retry_failed)
+        todo = [t for t in trials if t.trial_id not in done]
+        if done and progress:
+            print(f"{config.name}: {len(trials) - len(todo)} of {len(trials)} trials already "
+                  f"in {store.root}, running {len(todo)}", file=sys.stderr)
+        run = {"started": _now(), "workers": workers, "scheduler": _describe(scheduler),
+               "resumed": bool(resume), "skipped": len(trials) - len(todo)}
+        counts = _execute(todo, config, store, workers, scheduler, progress, chunk_trials,
+                          flush_seconds)
+        store.consolidate()
+        _finish_manifest(store, manifest, run, counts, len(trials))
+    finally:
+        store.unlock()
     return store.root
 
 

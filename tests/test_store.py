@@ -149,3 +149,18 @@ def test_empty_results_folder_loads_empty_tables(store):
     assert load_alpha(store.root).empty
     assert load_cell_time(store.root) == {}
     assert json.loads((store.root / "manifest.json").read_text())["name"] == "t"
+
+
+def test_lock_refuses_a_live_holder_and_takes_over_a_dead_one(tmp_path):
+    a, b = ResultStore(tmp_path / "r"), ResultStore(tmp_path / "r")
+    a.lock()
+    with pytest.raises(ConfigError, match="in use by another sweep"):
+        b.lock()
+    a.unlock()
+    b.lock()
+    b.unlock()
+    import socket
+    (tmp_path / "r" / "lock").write_text(f"{socket.gethostname()} 999999999\n")  # no such pid
+    a.lock()
+    assert (tmp_path / "r" / "lock").read_text().split()[1] != "999999999"
+    assert a.existing_manifest() is None  # a lock alone is not results
