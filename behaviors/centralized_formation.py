@@ -23,8 +23,8 @@ from typing import Any
 import numpy as np
 
 from commsim.approach import Approach
-from commsim.camera import HIGH_CAMERA, OBSTACLE_HEIGHT, TAG_Z, detect, occluded
-from commsim.kinematics import DT, ROBOT_RADIUS
+from commsim.camera import HIGH_CAMERA, TagDetector
+from commsim.kinematics import DT
 from commsim.registry import register
 from commsim.world import UAVs
 from topologies.star import Star
@@ -65,9 +65,6 @@ MIN_ROBOT = 0.10
 """Start spacing from obstacle centres and other robots (reference 5.3.1)."""
 RECRUIT_RETRY = 3
 """Ticks before an unanswered recruit is sent again (a robustness choice; no reference)."""
-OCCLUSION_RUN = ROBOT_RADIUS * 0.8
-"""Occlusion needs the below-box-top part of the sight line to reach past the robot body:
-only robots whose run exceeds this are tested against the boxes (speed, exact)."""
 STOP = (0.0, 0.0)
 
 
@@ -116,6 +113,9 @@ class CentralizedFormation(Approach):
         self.slots_px = line_abreast_px(n, sim.field.width, self.mpp, table)
         self.leds = led_lines(sim.field)
         self.driver = SlotDriver(traffic_px=TRAFFIC_PX_CENTRALIZED)
+        obstacles = sim.world.obstacles if self.opts["occlusion"] else None
+        self.detector = TagDetector(HIGH_CAMERA, 1, n, obstacles, corners=True)
+        self.last_cmd = (0.0, 0.0)
         self.boundary = FormationBoundary(self.sweep, self.lanes, self.width)
         rng = sim.rngs["behaviour"]
         self.rules = FormationRules(n, rng)
@@ -147,19 +147,10 @@ class CentralizedFormation(Approach):
 
     def _seen(self) -> tuple[np.ndarray, np.ndarray]:
         """Robots the camera detects now and their body-frame pixel offsets."""
-        w = self.sim.world
-        u, r = w.uavs, w.robots
-        ux, uy, uz, uyaw = u.pos[0, 0], u.pos[0, 1], u.z[0], u.yaw[0]
-        idx, bx, by = detect(HIGH_CAMERA, ux, uy, uz, uyaw, r.pos, r.yaw)
-        if self.opts["occlusion"] and len(w.obstacles.x) and len(idx):
-            depth = HIGH_CAMERA.depth(uz)
-            run = np.hypot(bx, by) * (OBSTACLE_HEIGHT - TAG_Z) / depth
-            keep = np.ones(len(idx), dtype=bool)
-            for q in np.flatnonzero(run > OCCLUSION_RUN).tolist():
-                k = idx[q]
-                keep[q] = not occluded(w.obstacles, r.pos[k, 0], r.pos[k, 1], ux, uy, depth)
-            idx, bx, by = idx[keep], bx[keep], by[keep]
-        return idx, np.column_stack([bx, by]) / self.mpp
+        u, r = self.sim.world.uavs, self.sim.world.robots
+        seen, bx, by, _ = self.detector(u.pos, u.yaw, u.z, r.pos, r.yaw)
+        idx = np.flatnonzero(seen[0])
+        return idx, np.column_stack([bx[0, idx], by[0, idx]]) / self.mpp
 
     def _hub(self, tick: int) -> None:
         net = self.sim.network
@@ -179,6 +170,7 @@ class CentralizedFormation(Approach):
         vx, vy = self.sweep.sense(HIGH_CAMERA, u.pos[0, 0], u.pos[0, 1], u.z[0], u.yaw[0],
                                   self.leds, tick)
         u.vel[0, 0], u.vel[0, 1], u.vel[0, 2] = vx, vy, 0.0
+        self.last_cmd = (vx, vy)
         self._drive(seen, px)
 
     def _assign(self, acks: list[int], seen: np.ndarray, px: np.ndarray) -> None:
@@ -297,13 +289,15 @@ class CentralizedFormation(Approach):
                             sim.rngs["behaviour"], tick)
         if tick <= self.warmup_ticks:
             return
-        live = ~r.failed
-        self.fallback_ticks += sum(1 for k in range(self.n) if self.fallen[k] and live[k])
+        failed = r.failed.tolist()
+        fallen = self.fallen
+        self.fallback_ticks += sum(1 for k in range(self.n) if fallen[k] and not failed[k])
         if not self.hub_alive:
             return
-        connected = np.flatnonzero((self.slot_of >= 0) & live & np.array(
-            [p is not None for p in self.parent]))
-        if len(connected):
+        slot_of, parent = self.slot_of.tolist(), self.parent
+        connected = [k for k in range(self.n)
+                     if slot_of[k] >= 0 and parent[k] is not None and not failed[k]]
+        if connected:
             u = sim.world.uavs
             c, s = math.cos(u.yaw[0]), math.sin(u.yaw[0])
             by = self.slots_px[self.slot_of[connected]] * self.mpp
@@ -339,7 +333,7 @@ class CentralizedFormation(Approach):
         u = self.sim.world.uavs
         sweep = copy.deepcopy(self.sweep)
         x, y, z, yaw = float(u.pos[0, 0]), float(u.pos[0, 1]), float(u.z[0]), float(u.yaw[0])
-        vx, vy = float(u.vel[0, 0]), float(u.vel[0, 1])
+        vx, vy = self.last_cmd  # the failure has zeroed u.vel already
         c, s = math.cos(yaw), math.sin(yaw)
         tick = self.sim.tick
         limit = self.warmup_ticks + self.sim.scenario.max_ticks

@@ -547,37 +547,63 @@ class SlotDriver:
 
         ``slot_px`` is (k, 2) body (x, y) pixels of each child's slot, ``child_rel_yaw``
         the child's heading relative to the parent's, ``direction`` +1 while travelling
-        along body +x and -1 when reversed.
+        along body +x and -1 when reversed. A plain loop: at the study's sizes it is
+        several times cheaper than array calls, and the per-child send costs more anyway.
         """
-        err = slot_px - child_px
-        dist = np.hypot(err[:, 0], err[:, 1])
-        safe = np.where(dist > 0, dist, 1.0)
-        ex = np.where(dist > self.deadband_px, err[:, 0] / safe, 0.0)
-        ey = np.where(dist > self.deadband_px, err[:, 1] / safe, 0.0)
-        c, s = np.cos(child_rel_yaw), np.sin(child_rel_yaw)
-        vec = np.column_stack([c * ex + s * ey, -s * ex + c * ey])
-        nudge = np.zeros(len(children), dtype=np.int64)
-        if nudges:
-            lateral = direction * err[:, 1]
-            far = dist > self.adjust_px
-            nudge[far & (lateral > self.adjust_px)] = 1
-            nudge[far & (lateral < -self.adjust_px)] = -1
-        return DriveOrders(children, vec, nudge, dist)
+        deadband, adjust = self.deadband_px, self.adjust_px
+        vecs, nudge, dists = [], [], []
+        cos, sin, hypot = math.cos, math.sin, math.hypot
+        for (cx, cy), rel, (sx, sy) in zip(np.asarray(child_px).tolist(),
+                                          np.asarray(child_rel_yaw).tolist(),
+                                          np.asarray(slot_px).tolist(), strict=True):
+            ex, ey = sx - cx, sy - cy
+            dist = hypot(ex, ey)
+            dists.append(dist)
+            lateral = direction * ey
+            if nudges and dist > adjust and (lateral > adjust or lateral < -adjust):
+                nudge.append(1 if lateral > 0 else -1)
+            else:
+                nudge.append(0)
+            if dist > deadband:
+                ex, ey = ex / dist, ey / dist
+                c, s = cos(rel), sin(rel)
+                vecs.append((c * ex + s * ey, -s * ex + c * ey))
+            else:
+                vecs.append((0.0, 0.0))
+        return DriveOrders(np.asarray(children), np.array(vecs, dtype=float).reshape(-1, 2),
+                           np.array(nudge, dtype=np.int64), np.array(dists, dtype=float))
 
     def traffic(self, robots: np.ndarray, robot_px: np.ndarray, is_child: np.ndarray,
                 direction: int) -> list[tuple[int, int]]:
         """Pairs (A, B): A a child, B another seen robot closer than the traffic distance
-        and ahead of A along the travel direction ("avoid" to A, "avoid2" to B)."""
-        if len(robots) < 2:
+        and ahead of A along the travel direction ("avoid" to A, "avoid2" to B).
+
+        Sort and sweep along body x: O(n log n) plus the close pairs.
+        """
+        n = len(robots)
+        if n < 2:
             return []
-        dx = robot_px[None, :, 0] - robot_px[:, None, 0]
-        dy = robot_px[None, :, 1] - robot_px[:, None, 1]
-        close = (dx * dx + dy * dy < self.traffic_px ** 2) & (direction * dx > 0)
-        close &= is_child[:, None]
-        if not close.any():
-            return []
-        a, b = np.nonzero(close)
-        return list(zip(robots[a].tolist(), robots[b].tolist(), strict=True))
+        ids = np.asarray(robots).tolist()
+        xs = np.asarray(robot_px)[:, 0].tolist()
+        ys = np.asarray(robot_px)[:, 1].tolist()
+        child = np.asarray(is_child).tolist()
+        order = sorted(range(n), key=xs.__getitem__)
+        d2max = self.traffic_px * self.traffic_px
+        pairs = []
+        for a_pos, i in enumerate(order):
+            xi, yi = xs[i], ys[i]
+            for j in order[a_pos + 1:]:
+                dx = xs[j] - xi
+                if dx >= self.traffic_px:
+                    break
+                dy = ys[j] - yi
+                if dx == 0.0 or dx * dx + dy * dy >= d2max:
+                    continue
+                # j has the larger body x: it is ahead of i when travelling along +x
+                behind, ahead = (i, j) if direction > 0 else (j, i)
+                if child[behind]:
+                    pairs.append((ids[behind], ids[ahead]))
+        return pairs
 
 
 # ------------------------------------------------------------------------ brain sweep
@@ -672,7 +698,13 @@ class BrainSweep:
 
     def sense(self, camera: Camera, ux: float, uy: float, uz: float, uyaw: float,
               leds: np.ndarray, tick: int) -> tuple[float, float]:
-        """Border test with the camera, then :meth:`command`."""
+        """Border test with the camera, then :meth:`command`.
+
+        The camera is read only when a detection could start a manoeuvre (travelling,
+        re-arm delay over), which gives the same commands at a fraction of the cost.
+        """
+        if self.phase != TRAVEL or self.rearm > 0 or tick < self.start_tick:
+            return self.command(tick, False, False)
         u = led_u(camera, ux, uy, uz, uyaw, leds)
         return self.command(tick, border_seen(u, self.front), border_seen(u, self.rear))
 
