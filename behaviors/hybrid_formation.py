@@ -1,0 +1,477 @@
+"""Hybrid formation (reference 5.3): low UAVs in a SoNS caterpillar tree drive a line abreast.
+
+Three UAVs (8 robots) fly at 0.3 m with the 75 px camera and see about 2.0 x 1.72 m
+each. The tree is built and kept by messages (:mod:`topologies.sons`) during 1000
+unrecorded warm-up ticks, so faults and network conditions act on it. Every tick each
+UAV, in creation order:
+
+1. runs its SoNS protocol step (recruitment, branches, loss, election);
+2. moves: a brain (a root of the tree) runs the reactive boustrophedon
+   (:class:`behaviors.formation.BrainSweep`); a child UAV flies at 0.14 m/s along the
+   unit vector of its parent's last "drive" (decaying by 0.1 per silent tick);
+3. drives its children: one "drive" per child it sees (2 px deadband robots, 1 px
+   UAVs), the lane-keeping nudges (the brain only when not shifting), the robot-robot
+   traffic rule ("avoid"/"avoid2") and, for the brain while shifting, "normal" to every
+   robot it sees; "reverseMove" to its UAV children when the travel direction flips.
+
+Then every robot runs its SoNS step and, if it has a parent, the connected-robot rules
+(:class:`behaviors.formation.FormationRules`, s = 15, clamp 10, 3 cm rays), otherwise
+the random walk (rule set RW, s = 20, clamp 7).
+
+Quirks of the original, reproduced by default:
+
+* ``fix_traffic_rule_south`` (False): non-brain UAVs issue no avoid/avoid2 while the
+  formation moves south (reference 10.2 item 10).
+* The rally-point tweak bug (10.2 item 11) shifts the target by +0.5 px: negligible,
+  not modelled.
+
+New beyond the original: a brain that fails is replaced (:mod:`topologies.sons`, brain
+election). The heir takes over the sweep state it last heard in its parent's "drive"
+(phase, direction, pass, counters, advanced by the ticks it missed) and flies to the old
+brain's place (known from its own pose in that drive), where the brain's slots are
+centred; the other orphans keep moving with the sweep and re-join when they see a robot
+of the heir's tree. Robots of a failed UAV fall back to the random walk until re-recruited.
+
+General N (reference 9): :func:`topologies.caterpillar.line_gene` (1 + ceil((N - 4)/2)
+UAVs), lanes and shifts of :func:`behaviors.formation.sweep_for`; the trial ends when the
+brain has hovered 200 ticks after its last border detection. For the study's 8 robots
+on the 4 m field the original gene is used and the run ends at tick 5101 (T = 4101,
+reference 7.5) unless ``fixed_end`` is False.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from commsim.approach import Approach
+from commsim.camera import BEACON_CAMERA, detect_all
+from commsim.kinematics import DT
+from commsim.registry import register
+from commsim.world import UAVs
+from topologies.caterpillar import ROBOT, UAV, line_gene, original_gene, uav_count
+from topologies.sons import RECRUIT_BACKOFF, SoNS
+
+from .boundary import reflect
+from .formation import (
+    FRONT_WINDOW_HYBRID,
+    REAR_WINDOW_HYBRID,
+    TRAFFIC_PX_HYBRID,
+    UAV_DEADBAND_PX,
+    WARMUP_TICKS,
+    BrainSweep,
+    FormationBoundary,
+    FormationRules,
+    SlotDriver,
+    brain_start,
+    led_lines,
+    parse_orders,
+    start_box,
+    sweep_for,
+)
+from .placement import scatter
+from .rules import RandomWalkRules
+
+UAV_Z = 0.3
+"""Body altitude of the hybrid UAVs (reference 5.3.1)."""
+UAV_YAW = math.pi / 2
+"""Yaw 90 deg: body +x north, body +y west (reference 5.3.1)."""
+ORIGINAL_UAV_XY = ((1.00, -2.08), (1.50, -2.11), (0.80, -2.11))
+"""Start of quadcopter0-2 (reference 5.3.1)."""
+CHILD_START_DY = -0.03
+"""Child UAVs start 3 cm south of the brain (reference 5.3.1: -2.11 vs -2.08)."""
+START_BAND = (0.5, -0.1)
+"""Robots start in y in [-2.5, -1.9]: 0.5 m south of the edge to 0.1 m inside (5.3.1)."""
+MIN_OBSTACLE = 0.10
+MIN_ROBOT = 0.10
+"""Start spacing from obstacle centres and other robots (reference 5.3.1)."""
+UAV_SPEED = 0.14
+"""Child UAVs fly at 0.14 m/s toward their slot, bang-bang (reference 5.3.4)."""
+DRIVE_DECAY = 0.1
+"""A child's last command decays by this factor per tick without a drive (5.3.4)."""
+FIXED_END_STEP = 4101
+"""The original stops after tick 5101, T = 4101, for 8 robots (reference 7.5)."""
+STOP = (0.0, 0.0)
+
+
+@register
+class HybridFormation(Approach):
+    """SoNS caterpillar tree of low UAVs, robots in a line abreast (reference 5.3)."""
+
+    name = "hybrid_formation"
+    summary = "UAVs in a self-organising caterpillar tree drive a line abreast (reference 5.3)"
+    ray_length = 0.03
+    warmup_ticks = WARMUP_TICKS
+    OPTIONS = {
+        "fix_traffic_rule_south": False,  # True: child UAVs keep the traffic rule going south
+        "generated_gene": False,  # True: the derived line gene even for 8 robots on 4 m
+        "fixed_end": True,  # 8 robots, original gene: stop at T = 4101 (reference 7.5)
+        "recruit_backoff": RECRUIT_BACKOFF,  # 0: recruit every seen non-child every tick
+    }
+
+    # ------------------------------------------------------------------ construction
+    def _original(self) -> bool:
+        f = self.sim.field
+        return (self.sim.scenario.robots == 8 and not self.opts["generated_gene"]
+                and abs(f.width - 4.0) < 1e-9 and abs(f.height - 4.0) < 1e-9)
+
+    def place(self):
+        """Robots south of the first lane; UAVs as in the original or on their branches."""
+        sim = self.sim
+        n = sim.scenario.robots
+        self.gene = original_gene() if self._original() else line_gene(n)
+        self.sweep0, self.lanes, self.width = sweep_for(
+            n, sim.field, FRONT_WINDOW_HYBRID, REAR_WINDOW_HYBRID)
+        box = start_box(sim.field, self.lanes[0], self.width, START_BAND)
+        robots = scatter(n, sim.rngs["placement"], box, sim.layout.xy, MIN_OBSTACLE,
+                         MIN_ROBOT, centre_disc=True)
+        if self._original():
+            xy = np.array(ORIGINAL_UAV_XY)
+        else:
+            bx, by = brain_start(sim.field, self.lanes)
+            # yaw 90 deg: body y (west positive) is world -x
+            xy = np.array([[bx - oy, by + (CHILD_START_DY if k else 0.0)]
+                           for k, (_, oy) in enumerate(self.gene.uav_offsets())])
+        m = len(xy)
+        assert m == uav_count(n) or self._original()
+        uavs = UAVs(pos=xy.astype(float), yaw=np.full(m, UAV_YAW), z=np.full(m, UAV_Z),
+                    ids=[f"u{k}" for k in range(m)])
+        return robots, uavs
+
+    def setup(self) -> None:
+        """SoNS over the network, per-UAV sweeps and the per-robot rules."""
+        sim = self.sim
+        w = sim.world
+        self.n, self.m = len(w.robots), len(w.uavs)
+        self.rnodes = [f"r{k}" for k in range(self.n)]
+        self.unodes = list(w.uavs.ids)
+        self.sons = SoNS(sim.network, self.unodes, self.rnodes, self.gene,
+                         recruit_backoff=self.opts["recruit_backoff"])
+        self.sons.on_new_brain = self._on_new_brain
+        sim.network.link = self.sons.has_link
+        self.mpp = BEACON_CAMERA.metres_per_pixel(UAV_Z)
+        self.leds = led_lines(sim.field)
+        self.driver = SlotDriver(traffic_px=TRAFFIC_PX_HYBRID)
+        self.sweeps = [self.sweep0] + [self._new_sweep() for _ in range(self.m - 1)]
+        self.boundary = FormationBoundary(self.sweep0, self.lanes, self.width)
+        rng = sim.rngs["behaviour"]
+        self.rules = FormationRules(self.n, rng)
+        self.rw = RandomWalkRules(self.n, rng)
+        self.connected = [False] * self.n
+        # per-UAV motion state
+        self.direction = [1] * self.m
+        self.last_vec = [(0.0, 0.0)] * self.m
+        self.last_pose: list[tuple | None] = [None] * self.m
+        self.last_snap: list[tuple | None] = [None] * self.m
+        self.was_child = [False] * self.m
+        self.sent_reverse = [0] * self.m
+        # bookkeeping
+        self.slot_errors: list[float] = []
+        self.ever_fallen: set[int] = set()
+        self.fallback_ticks = 0
+        self.brain_failed_at: int | None = None
+        self.reform_ticks = -1
+        self.fixed = self.opts["fixed_end"] and self._original()
+
+    def _new_sweep(self) -> BrainSweep:
+        s = self.sweep0
+        return BrainSweep(s.shifts, s.front, s.rear)
+
+    # ------------------------------------------------------------------------ control
+    def control(self, tick: int) -> None:
+        """Camera, then every UAV in creation order, then every robot (reference 1)."""
+        self._sense(tick)
+        for a in range(self.m):
+            if not self.sim.world.uavs.failed[a]:
+                self._uav(a, tick)
+        self._robots(tick)
+        self.rw.tick()
+
+    def _sense(self, tick: int) -> None:
+        w = self.sim.world
+        u, r = w.uavs, w.robots
+        seen, bx, by = detect_all(BEACON_CAMERA, u.pos, u.yaw, u.z, r.pos, r.yaw,
+                                  w.obstacles, live=~u.failed)
+        sightings = {}
+        nodes = self.rnodes
+        for a in range(self.m):
+            ks = np.flatnonzero(seen[a]).tolist()
+            rel = (r.yaw[ks] - u.yaw[a]).tolist()
+            xs, ys = bx[a, ks].tolist(), by[a, ks].tolist()
+            sightings[self.unodes[a]] = {nodes[k]: (xs[q], ys[q], rel[q])
+                                         for q, k in enumerate(ks)}
+        self.sons.sense(tick, sightings)
+
+    def _uav(self, a: int, tick: int) -> None:
+        node = self.unodes[a]
+        inbox = self.sim.network.inbox(node)
+        self.sons.uav_step(node, inbox)
+        st = self.sons.uav[node]
+        if st.parent is None:
+            if self.was_child[a]:
+                self._resume_sweep(a, tick)
+            self._brain_motion(a, tick)
+        else:
+            self._child_motion(a, st.parent, inbox)
+        self.was_child[a] = st.parent is not None
+        self._drive_children(a, tick)
+
+    # ------------------------------------------------------------------- UAV motion
+    def _brain_motion(self, a: int, tick: int) -> None:
+        u = self.sim.world.uavs
+        sweep = self.sweeps[a]
+        vx, vy = sweep.sense(BEACON_CAMERA, u.pos[a, 0], u.pos[a, 1], u.z[a], u.yaw[a],
+                             self.leds, tick)
+        if sweep.just_reversed:
+            self.sent_reverse[a] += 1
+        self.direction[a] = sweep.direction
+        st = self.sons.uav[self.unodes[a]]
+        ox, oy = st.origin
+        d = math.hypot(ox, oy)
+        if d > UAV_DEADBAND_PX * self.mpp:
+            step = min(UAV_SPEED * DT, d)
+            vx += UAV_SPEED * ox / d * step / (UAV_SPEED * DT)
+            vy += UAV_SPEED * oy / d * step / (UAV_SPEED * DT)
+            st.origin = (ox - ox / d * step, oy - oy / d * step)
+        elif d > 0:
+            st.origin = (0.0, 0.0)
+        u.vel[a] = (vx, vy, 0.0)
+
+    def _child_motion(self, a: int, parent: str, inbox) -> None:
+        vec = None
+        for m in inbox:
+            if m.sender != parent:
+                continue
+            if m.kind == "drive":
+                vec, self.last_pose[a], self.last_snap[a] = m.payload
+            elif m.kind == "reverseMove":
+                self.direction[a] = -self.direction[a]
+                self.sent_reverse[a] += 1  # passed on to its own UAV children
+        if vec is None:
+            x, y = self.last_vec[a]
+            vec = (x * DRIVE_DECAY, y * DRIVE_DECAY)
+        self.last_vec[a] = vec
+        self.sim.world.uavs.vel[a] = (UAV_SPEED * vec[0], UAV_SPEED * vec[1], 0.0)
+
+    def _snapshot(self, a: int, tick: int) -> tuple:
+        """The sweep state a UAV passes down (its own as brain, else the one it heard)."""
+        if self.sons.uav[self.unodes[a]].parent is None:
+            s = self.sweeps[a]
+            return (tick, s.phase, s.direction, s.pass_index, s.pass_start_tick, s.counter,
+                    s.rearm)
+        return self.last_snap[a]
+
+    def _resume_sweep(self, a: int, tick: int) -> None:
+        """A child became a root: continue the sweep it last heard of, caught up."""
+        snap = self.last_snap[a]
+        if snap is None:
+            return
+        s = self.sweeps[a] = self._new_sweep()
+        t0, s.phase, s.direction, s.pass_index, s.pass_start_tick, s.counter, s.rearm = snap
+        for t in range(t0 + 1, tick):
+            s.command(t, False, False)
+
+    def _on_new_brain(self, node: str, old_brain: str) -> None:
+        """The heir centres the brain's slots on the old brain's place and flies there."""
+        a = self.unodes.index(node)
+        pose = self.last_pose[a]
+        if pose is None or self.sons.uav[node].heirs == ():
+            return
+        x, y, phi = pose
+        c, s = math.cos(phi), math.sin(phi)
+        self.sons.uav[node].origin = (-(c * x + s * y), -(-s * x + c * y))
+
+    # -------------------------------------------------------------- driving children
+    def _drive_children(self, a: int, tick: int) -> None:
+        node = self.unodes[a]
+        st = self.sons.uav[node]
+        if not st.children:
+            return
+        net = self.sim.network
+        send = net.send
+        is_brain = st.parent is None
+        direction = self.direction[a]
+        snap = self._snapshot(a, tick)
+        reverse = self.sent_reverse[a] > 0
+        self.sent_reverse[a] = 0
+        seen = self.sons.seen[node]
+        mpp = self.mpp
+        robots, px, rel, slot = [], [], [], []
+        for c, ch in st.children.items():
+            if ch.kind == UAV:
+                self._drive_uav(node, c, ch, snap)
+                if reverse:
+                    send(node, c, "reverseMove")
+                continue
+            if c not in seen:
+                continue
+            bx, by, ryaw = seen[c]
+            t = self.sons.target_of(node, c)
+            robots.append(c)
+            px.append((bx / mpp, by / mpp))
+            rel.append(ryaw)
+            slot.append((t[0] / mpp, t[1] / mpp) if t is not None else (bx / mpp, by / mpp))
+        sweep = self.sweeps[a]
+        shifting = is_brain and sweep.shifting
+        if robots:
+            orders = self.driver.drive(np.array(robots), np.array(px), np.array(rel),
+                                       np.array(slot), direction, nudges=not shifting)
+            for c, (x, y), nudge in zip(robots, orders.vectors.tolist(), orders.nudge.tolist(),
+                                        strict=True):
+                send(node, c, "drive", (x, y))
+                if nudge:
+                    send(node, c, "adjust_left" if nudge > 0 else "adjust_right")
+            if tick > self.warmup_ticks:
+                keyed = [e for c, e in zip(robots, orders.error_px.tolist(), strict=True)
+                         if st.children[c].key is not None]
+                self.slot_errors.extend(e * mpp for e in keyed)
+        self._traffic(node, is_brain, direction)
+        if shifting:
+            for c in seen:
+                send(node, c, "normal")
+
+    def _drive_uav(self, node: str, c: str, ch, snap) -> None:
+        t = self.sons.target_of(node, c)
+        x, y, phi = ch.pose
+        vec = (0.0, 0.0)
+        if t is not None:
+            ex, ey = t[0] - x, t[1] - y
+            d = math.hypot(ex, ey)
+            if d > UAV_DEADBAND_PX * self.mpp:
+                ex, ey = ex / d, ey / d
+                cp, sp = math.cos(phi), math.sin(phi)
+                vec = (cp * ex + sp * ey, -sp * ex + cp * ey)
+        self.sim.network.send(node, c, "drive", (vec, ch.pose, snap))
+
+    def _traffic(self, node: str, is_brain: bool, direction: int) -> None:
+        """avoid/avoid2 (reference 5.3.4), with the child-UAV south bug (10.2 item 10)."""
+        if not is_brain and direction < 0 and not self.opts["fix_traffic_rule_south"]:
+            return
+        seen = self.sons.seen[node]
+        if len(seen) < 2:
+            return
+        names = list(seen)
+        pts = [seen[c] for c in names]
+        near2 = (self.driver.traffic_px * self.mpp) ** 2
+        if not any((p[0] - q[0]) ** 2 + (p[1] - q[1]) ** 2 < near2
+                   for i, p in enumerate(pts) for q in pts[i + 1:]):
+            return  # no pair close enough: the rule has nothing to say (speed)
+        st = self.sons.uav[node]
+        mpp = self.mpp
+        px = np.array([(p[0] / mpp, p[1] / mpp) for p in pts])
+        is_child = np.array([c in st.children for c in names])
+        send = self.sim.network.send
+        for i, j in self.driver.traffic(np.arange(len(names)), px, is_child, direction):
+            send(node, names[i], "avoid")
+            send(node, names[j], "avoid2")
+
+    # ------------------------------------------------------------------------ robots
+    def _robots(self, tick: int) -> None:
+        r = self.sim.world.robots
+        net = self.sim.network
+        prox = r.prox.tolist()
+        wheels, failed = r.wheels, r.failed
+        sons = self.sons
+        for k in range(self.n):
+            if failed[k]:
+                continue
+            node = self.rnodes[k]
+            msgs = net.inbox(node)
+            sons.robot_step(node, msgs)
+            parent = sons.robot[node].parent
+            if parent is None:
+                self.connected[k] = False
+                wheels[k] = self.rw.command(k, prox[k])
+                continue
+            if not self.connected[k]:
+                self.connected[k] = True
+                self.rules.reset(k)
+            wheels[k] = self.rules.command(k, tick, prox[k], parse_orders(msgs, parent))
+
+    # ---------------------------------------------------------------- loop functions
+    def post_step(self, tick: int) -> None:
+        """Reflection window of the current brain's sweep, then bookkeeping."""
+        sim = self.sim
+        r, f = sim.world.robots, sim.field
+        brain = self.sons.main_brain()
+        if brain is not None:
+            self.boundary.sweep = self.sweeps[self.unodes.index(brain)]
+        self.boundary.apply(reflect, r.pos, r.yaw, r.failed, f.half_w, f.half_h,
+                            sim.rngs["behaviour"], tick)
+        if tick <= self.warmup_ticks:
+            return
+        for k in range(self.n):
+            if not self.connected[k] and not r.failed[k]:
+                self.fallback_ticks += 1
+                self.ever_fallen.add(k)
+        if self.brain_failed_at is not None and self.reform_ticks < 0 and self._reformed():
+            self.reform_ticks = tick - self.brain_failed_at
+
+    def _reformed(self) -> bool:
+        """One tree under a live brain holds every live UAV, every slot it can fill is filled,
+        and every robot a live UAV sees is in it."""
+        sons = self.sons
+        if not sons.brain_changes:
+            return False
+        brains = sons.brains()
+        if len(brains) != 1:
+            return False
+        members = sons.members(brains[0])
+        r = self.sim.world.robots
+        for u in self.unodes:
+            if u not in sons.dead and u not in members:
+                return False
+            if u in sons.dead:
+                continue
+            for c in sons.seen[u]:
+                if c not in members and not r.failed[int(c[1:])]:
+                    return False
+        return True
+
+    def finished(self, step: int) -> bool:
+        """T = 4101 for the original 8-robot run; otherwise the current brain's last pass."""
+        if self.fixed:
+            return step >= FIXED_END_STEP
+        brain = self.sons.main_brain()
+        return brain is not None and self.sweeps[self.unodes.index(brain)].done
+
+    # ------------------------------------------------------------- topology and faults
+    def topology_graph(self):
+        """The confirmed SoNS tree (roles brain/inner/robot, kinds tree/uav)."""
+        r = self.sim.world.robots
+        return self.sons.graph(self.sim.node_position, lambda n: r.failed[int(n[1:])])
+
+    def uav_for_role(self, role: str) -> str | None:
+        """brain: the root of the largest tree; inner: the first live UAV with a parent."""
+        if role == "brain":
+            return self.sons.main_brain()
+        if role == "inner":
+            brain = self.sons.main_brain()
+            for u in self.unodes:
+                if u != brain and u not in self.sons.dead:
+                    return u
+        return None
+
+    def on_uav_failure(self, node: str) -> None:
+        """The UAV leaves the SoNS (silent, no links); a brain loss starts the clock."""
+        if node == self.sons.main_brain() and self.brain_failed_at is None:
+            self.brain_failed_at = self.sim.tick
+        self.sons.kill(node)
+
+    def extra_results(self) -> dict[str, Any]:
+        """Slot error, random-walk fallback, re-formation after a brain loss."""
+        e = np.array(self.slot_errors) if self.slot_errors else np.zeros(1)
+        return {
+            "slot_error_mean_m": float(e.mean()),
+            "slot_error_p95_m": float(np.percentile(e, 95)),
+            "fallback_robots": len(self.ever_fallen),
+            "fallback_robot_ticks": self.fallback_ticks,
+            "reform_ticks": self.reform_ticks,
+            "brain_changes": len(self.sons.brain_changes),
+            "uavs": self.m,
+        }
+
+
+__all__ = ["HybridFormation", "ROBOT"]
