@@ -100,6 +100,9 @@ class Simulation:
             ids = []
         if ids:
             self.at_step(f.ground_step, lambda: self.fail_ground(ids), f"ground failure {ids}")
+        from .faults import schedule_faults  # UAV failures, blackouts, network changes
+
+        self.fault_schedule = schedule_faults(self)
 
     def fail_ground(self, ids: list[int]) -> None:
         """Ground robots stop and are pinned in place; they keep adding cell time."""

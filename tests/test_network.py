@@ -145,13 +145,10 @@ def test_bernoulli_drop_rate_converges_to_p(p):
     assert abs(rate - p) < 4 * math.sqrt(p * (1 - p) / n)
 
 
-GE = st.tuples(st.floats(0.02, 0.5), st.floats(0.05, 0.9), st.floats(0, 0.2), st.floats(0.5, 1))
-
-
-@settings(max_examples=8, deadline=None)
-@given(GE)
-def test_gilbert_elliott_rate_converges_to_stationary_loss(params):
-    gb, bg, lg, lb = params
+# fixed cases rather than hypothesis: a failing statistical test should not shrink for minutes
+@pytest.mark.parametrize("gb,bg,lg,lb", [
+    (0.02, 0.05, 0.0, 1.0), (0.1, 0.4, 0.05, 0.7), (0.5, 0.5, 0.2, 0.9), (0.3, 0.9, 0.0, 0.5)])
+def test_gilbert_elliott_rate_converges_to_stationary_loss(gb, bg, lg, lb):
     net = make_net(seed=5, loss_kind="gilbert_elliott", ge_p_good_bad=gb, ge_p_bad_good=bg,
                    ge_loss_good=lg, ge_loss_bad=lb)
     links, ticks = 20, 1000
@@ -243,6 +240,19 @@ def test_link_capacity_lets_other_links_pass():
     boxes = [tick(net, 1, sends)] + [tick(net, t) for t in range(2, 6)]
     assert [payloads_of(b, "r0") for b in boxes] == [[], [0], [1], [2], []]
     assert [payloads_of(b, "r1") for b in boxes] == [[], [9], [], [], []]
+
+
+def test_link_capacity_keeps_fifo_order_of_skipped_messages():
+    net = make_net(capacity_msgs=2, link_capacity_msgs=1)
+    sends = [("u0", "r0", "k", i) for i in range(3)] + [("u0", "r1", "k", "a"),
+                                                         ("u0", "r1", "k", "b"),
+                                                         ("u0", "r2", "k", "c")]
+    arrivals = {}
+    for t in range(1, 7):
+        for node, msgs in tick(net, t, sends if t == 1 else []).items():
+            arrivals.update({m.payload: (node, t) for m in msgs})
+    assert arrivals == {0: ("r0", 2), "a": ("r1", 2), 1: ("r0", 3), "b": ("r1", 3),
+                        2: ("r0", 4), "c": ("r2", 4)}
 
 
 def payloads_of(boxes, node):
