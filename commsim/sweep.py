@@ -32,6 +32,7 @@ import platform
 import sys
 import traceback
 import zlib
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -425,21 +426,49 @@ def _result_of(future) -> dict[str, Any]:
         return _failure(traceback.format_exc())
 
 
+DIED = ("the worker process died while running this trial (a crash, a signal or out of "
+        "memory); the other trials went on")
+
+
 def _pool(jobs, plugins, workers: int, tick: float):
+    """Outcomes from a process pool that survives workers dying.
+
+    A dead worker breaks the whole pool, and the unfinished trials come back. The first
+    ``2 * width + 1`` of them in submission order hold the culprit (work is handed out
+    in order): they are rerun one at a time, so only the trial that kills its worker
+    again becomes a failure row; the rest go on in a fresh pool.
+    """
+    queue = list(jobs)
+    while queue:
+        unfinished = yield from _pool_round(queue, plugins, workers, tick)
+        suspects, queue = unfinished[:2 * workers + 1], unfinished[2 * workers + 1:]
+        while suspects:
+            again = yield from _pool_round(suspects, plugins, 1, tick)
+            if again:  # one worker runs in order: the first unfinished one killed it
+                yield again[0], _failure(DIED)
+            suspects = again[1:]
+
+
+def _pool_round(jobs, plugins, workers: int, tick: float):
+    """Run ``jobs`` in one pool; return the unfinished ones (in order) if it broke."""
     pool = cf.ProcessPoolExecutor(max_workers=min(workers, len(jobs)),
                                   mp_context=_mp_context())
-    pending: set = set()
+    order = [pool.submit(execute_trial, t.scenario.to_dict(), plugins) for t in jobs]
+    futures = dict(zip(order, jobs, strict=True))
+    pending, broken = set(order), set()
     try:
-        futures = {pool.submit(execute_trial, t.scenario.to_dict(), plugins): t for t in jobs}
-        pending = set(futures)
         while pending:
             done, pending = cf.wait(pending, timeout=tick, return_when=cf.FIRST_COMPLETED)
             if not done:
                 yield None
             for f in done:
-                yield futures.pop(f), _result_of(f)
+                if isinstance(f.exception(), BrokenProcessPool):
+                    broken.add(f)
+                else:
+                    yield futures[f], _result_of(f)
     finally:
         pool.shutdown(wait=not pending, cancel_futures=True)
+    return [futures[f] for f in order if f in broken]
 
 
 def _dask_client(scheduler, workers: int | None):

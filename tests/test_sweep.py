@@ -163,6 +163,8 @@ def test_summary_columns_and_manifest(tmp_path):
 
 # ---------------------------------------------------------------------- failures
 PLUGIN = '''
+import os
+
 from behaviors.random_walk import RandomWalk
 from commsim.registry import register
 
@@ -170,11 +172,13 @@ from commsim.registry import register
 @register
 class Exploding(RandomWalk):
     name = "test_exploding"
-    OPTIONS = {**RandomWalk.OPTIONS, "explode": False}
+    OPTIONS = {**RandomWalk.OPTIONS, "explode": False, "die": False}
 
     def setup(self):
         if self.opts["explode"]:
             raise RuntimeError("boom in setup")
+        if self.opts["die"]:
+            os._exit(3)  # the worker process dies, as on a segfault
         super().setup()
 '''
 
@@ -203,6 +207,18 @@ def test_a_failing_trial_becomes_a_failure_row(tmp_path, plugin, workers):
     assert bad["alpha"].isna().all() and (bad["approach"] == "test_exploding").all()
     assert set(load_cell_time(tmp_path / "r")) == set(good["trial_id"])
     assert load_manifest(tmp_path / "r")["failed"] == 2
+
+
+def test_a_trial_that_kills_its_worker_fails_alone(tmp_path, plugin):
+    cfg = SweepConfig.from_dict({
+        "name": "d", "replicates": 3, "out": str(tmp_path / "r"), "plugins": [plugin],
+        "base": {"approach": "test_exploding", "max_ticks": 200},
+        "conditions": [{}, {"options.die": True}]})
+    df = load_summaries(run_sweep(cfg, workers=2, progress=False))
+    assert len(df) == 6 and df["trial_id"].is_unique
+    assert df.loc[df["options.die"], "status"].eq("failed").all()
+    assert df.loc[df["options.die"], "error"].str.contains("worker process died").all()
+    assert df.loc[~df["options.die"], "status"].eq("ok").all()
 
 
 # ------------------------------------------------------------- resume and refusal
