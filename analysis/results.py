@@ -1,0 +1,222 @@
+"""Result records as the analysis sees them: trials, conditions, approaches.
+
+A sweep leaves one summary row per trial (``commsim.store.load_summaries``). Its condition
+keys are columns too: ``approach`` and scenario fields such as ``robots``, ``obstacles`` or
+dotted ones like ``faults.ground``. :class:`ResultSet` wraps those rows (and optionally the
+α(t) series), splits successful from failed trials, finds the condition keys and gives every
+condition a short label relative to the baseline (``baseline``, ``obstacles=200``, ...).
+
+This module never imports the simulator; it reads DataFrames only.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+APPROACH_ORDER = ("random_walk", "beacons", "hybrid_formation", "centralized_formation",
+                  "predetermined")
+"""The study's order, from most decentralised to fully predetermined."""
+
+APPROACH_LABELS = {
+    "random_walk": "Random walk",
+    "beacons": "Decentralized with beacons",
+    "hybrid_formation": "Hybrid formation",
+    "centralized_formation": "Centralized formation",
+    "predetermined": "Predetermined",
+}
+
+METRIC_LABELS = {
+    "alpha": "completeness α (%)",
+    "rho": "uniformity ρ (√ticks)",
+    "T": "sweep time T (ticks)",
+}
+METRIC_SYMBOLS = {"alpha": "α", "rho": "ρ", "T": "T"}
+
+STUDY_BASELINE = {"robots": 8, "obstacles": 100, "faults.ground": 0}
+"""The study's default condition; also fills condition cells a sweep left empty."""
+
+SCENARIO_KEYS = ("robots", "obstacles", "layout", "max_ticks", "field_width", "field_height",
+                 "cluster_max")
+"""Top-level scenario fields that are condition keys when they appear as columns.
+
+Dotted columns (``faults.ground``, ``network.loss``) are always condition keys.
+"""
+
+NOT_CONDITIONS = {"approach", "seed", "trial_id", "condition_id", "replicate", "status", "error"}
+
+
+def approach_order(names) -> list[str]:
+    """The study's approaches first in the study's order, then any others sorted."""
+    names = list(dict.fromkeys(names))
+    known = [a for a in APPROACH_ORDER if a in names]
+    return known + sorted(a for a in names if a not in APPROACH_ORDER)
+
+
+def approach_label(name: str) -> str:
+    """Readable approach name (``beacons`` → ``Decentralized with beacons``)."""
+    return APPROACH_LABELS.get(name, str(name).replace("_", " ").capitalize())
+
+
+def format_value(value) -> str:
+    """A condition value for labels: ``200.0`` → ``200``, NaN → ``default``."""
+    if isinstance(value, float | np.floating):
+        if np.isnan(value):
+            return "default"
+        if float(value).is_integer():
+            return str(int(value))
+    return str(value)
+
+
+def condition_keys(df: pd.DataFrame) -> list[str]:
+    """Condition key columns of a summaries table (excluding ``approach``), in column order.
+
+    Examples
+    --------
+    >>> df = pd.DataFrame(columns=["trial_id", "approach", "robots", "faults.ground", "alpha"])
+    >>> condition_keys(df)
+    ['robots', 'faults.ground']
+    """
+    return [c for c in df.columns
+            if c not in NOT_CONDITIONS and ("." in c or c in SCENARIO_KEYS)]
+
+
+def _tidy_column(col: pd.Series) -> pd.Series:
+    """Floats that are all whole numbers (NaN from missing cells) back to ints."""
+    if col.dtype.kind == "f" and col.notna().all() and np.all(np.mod(col, 1) == 0):
+        return col.astype("int64")
+    return col
+
+
+@dataclass
+class ResultSet:
+    """The trials of one sweep, ready for statistics.
+
+    Parameters
+    ----------
+    summaries : DataFrame
+        One row per trial: ``approach``, condition key columns, metric columns (``alpha``,
+        ``rho``, ``T``), and optionally ``status`` ("ok"/"failed") and ``error``.
+    alpha : DataFrame, optional
+        Long α(t) series: ``trial_id``, ``step``, ``alpha``.
+    source : str
+        Where the records came from, for the report header.
+    defaults : mapping, optional
+        Values of condition keys when a cell is empty (the scenario defaults). Merged over
+        :data:`STUDY_BASELINE`.
+    condition_columns : sequence of str, optional
+        The condition key columns (e.g. the manifest's ``condition_keys``); ``approach`` is
+        ignored here. Default: found by :func:`condition_keys`.
+    """
+
+    summaries: pd.DataFrame
+    alpha: pd.DataFrame | None = None
+    source: str = ""
+    defaults: Mapping[str, object] = field(default_factory=dict)
+    condition_columns: Sequence[str] | None = None
+
+    def __post_init__(self):
+        df = self.summaries.copy()
+        if "status" not in df.columns:
+            df["status"] = "ok"
+        if "trial_id" not in df.columns:
+            df["trial_id"] = np.arange(len(df))
+        fill = {**STUDY_BASELINE, **self.defaults}
+        if self.condition_columns is None:
+            self.all_keys = condition_keys(df)
+        else:
+            self.all_keys = [c for c in self.condition_columns
+                             if c in df.columns and c not in NOT_CONDITIONS]
+        """Every condition key column, constant ones included (for matching the study)."""
+        for k in self.all_keys:
+            if k in fill and df[k].isna().any():
+                df[k] = df[k].fillna(fill[k])
+            df[k] = _tidy_column(df[k])
+        self.keys = [k for k in self.all_keys if df[k].nunique(dropna=False) > 1]
+        """The condition keys that vary: they name and separate the conditions."""
+        self.baseline = self._baseline(df)
+        df["condition"] = [self.label(row) for row in df[self.keys].itertuples(index=False)]
+        order = self._condition_order(df)
+        df["condition"] = pd.Categorical(df["condition"], categories=order, ordered=True)
+        self.approaches = approach_order(df["approach"])
+        self.summaries = df
+
+    def _baseline(self, df: pd.DataFrame) -> dict:
+        """Study default where the data has it, else the most common value per condition."""
+        conds = df[self.keys].drop_duplicates()
+        base = {}
+        for k in self.keys:
+            values = set(conds[k].tolist())
+            if k in STUDY_BASELINE and STUDY_BASELINE[k] in values:
+                base[k] = STUDY_BASELINE[k]
+            else:
+                base[k] = conds[k].mode(dropna=False).sort_values().iloc[0]
+        return base
+
+    def label(self, values) -> str:
+        """``baseline`` or ``key=value, ...`` for the keys that differ from the baseline."""
+        parts = [f"{k}={format_value(v)}" for k, v in zip(self.keys, values, strict=True)
+                 if not _same(v, self.baseline[k])]
+        return ", ".join(parts) if parts else "baseline"
+
+    def _condition_order(self, df: pd.DataFrame) -> list[str]:
+        conds = df[self.keys].drop_duplicates()
+
+        def sort_key(row):
+            diff = [i for i, k in enumerate(self.keys) if not _same(row[i], self.baseline[k])]
+            return (len(diff), diff, [_orderable(row[i]) for i in diff])
+
+        rows = sorted(conds.itertuples(index=False), key=sort_key)
+        return list(dict.fromkeys(self.label(r) for r in rows)) or ["baseline"]
+
+    @property
+    def ok(self) -> pd.DataFrame:
+        """Successful trials: the only ones that enter the statistics."""
+        return self.summaries[self.summaries["status"] == "ok"]
+
+    @property
+    def failed(self) -> pd.DataFrame:
+        """Trials that raised or did not finish (``status`` other than ``ok``)."""
+        return self.summaries[self.summaries["status"] != "ok"]
+
+    @property
+    def conditions(self) -> list[str]:
+        """Condition labels in report order (baseline first)."""
+        return list(self.summaries["condition"].cat.categories)
+
+    def alpha_series(self) -> pd.DataFrame | None:
+        """α(t) of the successful trials, with ``approach`` and ``condition`` columns."""
+        if self.alpha is None or self.alpha.empty:
+            return None
+        meta = self.ok[["trial_id", "approach", "condition"]]
+        cols = ["trial_id", "step", "alpha"]
+        return self.alpha[cols].merge(meta, on="trial_id", how="inner")
+
+
+def thin_alpha(alpha: pd.DataFrame, stride: int = 25) -> pd.DataFrame:
+    """Keep α(t) every ``stride`` steps and at each trial's last step.
+
+    The figures sample α(t) on that grid anyway; thinning first keeps a full study
+    (thousands of trials of thousands of steps) small in memory.
+    """
+    if alpha is None or alpha.empty:
+        return alpha
+    last = alpha.groupby("trial_id", sort=False)["step"].transform("max")
+    keep = (alpha["step"] % stride == 0) | (alpha["step"] == last)
+    return alpha.loc[keep, ["trial_id", "step", "alpha"]].reset_index(drop=True)
+
+
+def _same(a, b) -> bool:
+    try:
+        if pd.isna(a) and pd.isna(b):
+            return True
+    except (TypeError, ValueError):
+        pass
+    return a == b
+
+
+def _orderable(v):
+    return (0, float(v), "") if isinstance(v, int | float | np.number) else (1, 0.0, str(v))

@@ -1,0 +1,75 @@
+"""``commsim report``: the statistical comparison report of a results folder."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from ..errors import ConfigError
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    """Register the ``report`` subcommand."""
+    p = sub.add_parser("report", help="build the statistics report of a sweep's results",
+                       description="Write report.md, report.html (self-contained) and "
+                                   "figures/ for a results folder: M, SD and 95 % CI tables, "
+                                   "Kruskal-Wallis, pairwise Mann-Whitney U with Holm, "
+                                   "Vargha-Delaney A12, seaborn figures, and the comparison "
+                                   "with the study where a condition matches its own.")
+    p.add_argument("results", metavar="RESULTS_DIR", help="results folder of a sweep")
+    p.add_argument("--out", help="report folder (default: RESULTS_DIR/report)")
+    p.add_argument("--title", default=None, help="report title")
+    return p
+
+
+def scenario_defaults(manifest: dict, keys) -> dict:
+    """Values of ``keys`` (dotted) in the sweep's base scenario, for cells a sweep left open."""
+    from ..scenario import Scenario
+
+    base = (manifest.get("config") or {}).get("base") or {}
+    try:
+        resolved = Scenario.from_dict(base).to_dict()
+    except ConfigError:
+        resolved = Scenario().to_dict()
+    out = {}
+    for key in keys:
+        d = resolved
+        for part in key.split("."):
+            d = d.get(part) if isinstance(d, dict) else None
+        if d is not None and not isinstance(d, dict | list):
+            out[key] = d
+    return out
+
+
+def load_results(results_dir: str | Path):
+    """A :class:`analysis.results.ResultSet` from a results folder; ConfigError if empty."""
+    from analysis.reference import load_reference, reference_keys
+    from analysis.results import ResultSet, thin_alpha
+
+    from ..store import load_alpha, load_manifest, load_summaries
+
+    root = Path(results_dir)
+    if not root.is_dir():
+        raise ConfigError("RESULTS_DIR", f"no such results folder: {root}")
+    manifest = load_manifest(root)
+    summaries = load_summaries(root)
+    if summaries.empty:
+        raise ConfigError("RESULTS_DIR", f"{root} holds no trials yet")
+    keys = [k for k in manifest.get("condition_keys", []) if k != "approach"]
+    defaults = scenario_defaults(manifest, [*keys, *reference_keys(load_reference())])
+    alpha = thin_alpha(load_alpha(root, conditions=False))
+    return ResultSet(summaries, alpha, source=str(root), defaults=defaults,
+                     condition_columns=keys)
+
+
+def main(args) -> int:
+    """Build the report and say where it is."""
+    from analysis.report import write_report
+
+    results = load_results(args.results)
+    out = Path(args.out) if args.out else Path(args.results) / "report"
+    title = args.title or f"commsim report: {Path(args.results).resolve().name}"
+    write_report(results, out, title=title)
+    print(f"report: {out / 'report.html'}  (Markdown: {out / 'report.md'}, "
+          f"figures: {out / 'figures'})")
+    return 0
