@@ -1,0 +1,142 @@
+"""The centralized formation end to end (reference 5.4)."""
+
+import json
+import math
+import statistics
+
+import numpy as np
+import pytest
+
+from commsim import Scenario, Simulation, run_trial
+from tests.conftest import strip_wall
+
+TARGET_RHO = -5.91
+"""Study's mean rho for the centralized formation (reference 11)."""
+RHO_BAND = 0.5
+"""Accepted distance of the mean rho from the study's (the calibration criterion)."""
+
+
+def scenario(**kw):
+    kw.setdefault("approach", "centralized_formation")
+    return Scenario(**kw)
+
+
+def test_start_state_matches_the_reference():
+    sim = Simulation(scenario(seed=4))
+    u, r = sim.world.uavs, sim.world.robots
+    assert u.pos[0].tolist() == [1.0, -2.08] and u.z[0] == 3.0
+    assert u.yaw[0] == pytest.approx(math.pi / 2)
+    assert (r.pos[:, 0] >= 0.1).all() and (r.pos[:, 0] <= 1.9).all()
+    assert (r.pos[:, 1] >= -2.5).all() and (r.pos[:, 1] <= -2.0).all()
+    d = np.hypot(*(r.pos[:, None, :] - r.pos[None, :, :]).T)
+    assert d[np.triu_indices(8, 1)].min() >= 0.10
+    assert sim.approach.ray_length == 0.03 and sim.warmup == 1000
+    assert sim.node_range("u0") == sim.node_range("r3") == 10_000.0
+
+
+def test_no_obstacle_sweep_covers_everything():
+    s = run_trial(scenario(seed=2, obstacles=0)).summary
+    assert s["alpha"] == 100.0
+    assert s["T"] == 4101
+    assert s["slot_error_mean"] < 0.06
+
+
+def test_all_robots_failed_at_step_one_freeze_alpha():
+    r = run_trial(scenario(seed=3, faults={"ground_ids": list(range(8)), "ground_step": 1}))
+    assert (r.alpha == r.alpha[0]).all()
+    assert r.summary["T"] == 4101  # the brain still sweeps; the loop function stops it
+
+
+def test_hub_failure_sends_robots_to_the_random_walk():
+    sim = Simulation(scenario(seed=5, faults={"uav": [{"step": 600, "role": "hub"}]}))
+    seen = {}
+
+    def watch(s):
+        if s.step == 700:
+            seen["wheels"] = s.world.robots.wheels.copy()
+            seen["fallen"] = list(s.approach.fallen)
+
+    sim.observers.append(watch)
+    res = sim.run()
+    s = res.summary
+    assert all(seen["fallen"])
+    # rule set RW commands: +-7 rad/s, never the formation's 10
+    assert np.abs(seen["wheels"]).max() <= 7.0
+    assert s["fallback_robots"] == 8
+    # silent from step 601 (the last drive, sent in step 600, arrives in 601): fallen
+    # back after 3 silent ticks, from step 604 to the planned end at 4101
+    assert s["fallback_robot_ticks"] == 8 * (4101 - 604 + 1)
+    assert s["T"] == 4101
+    assert sim.approach.uav_for_role("hub") is None
+
+
+def test_hub_failure_with_stagnation_end():
+    s = run_trial(scenario(seed=5, options={"after_hub_loss": "stagnation"},
+                           faults={"uav": [{"step": 600, "role": "brain"}]})).summary
+    assert s["fallback_robots"] == 8 and s["T"] != 4101
+
+
+def test_hub_sends_one_drive_per_child_per_tick():
+    sim = Simulation(scenario(seed=6, max_ticks=300))
+    per_tick = []
+    last = [0]
+
+    def count(s):
+        now = s.network.sent_by_kind.get("drive", 0)
+        per_tick.append(now - last[0])
+        last[0] = now
+
+    sim.observers.append(count)
+    s = sim.run().summary
+    # recruit at tick 1, ack at tick 2, the hub drives every child from tick 3 on
+    assert per_tick[:2] == [0, 0]
+    assert set(per_tick[2:]) == {8}
+    assert s["drive_msgs"] == 8 * (s["ticks"] - 2) == 8 * s["drive_ticks"]
+    assert sim.network.sent_by_kind["recruit"] == 8 and sim.network.sent_by_kind["ack"] == 8
+
+
+def test_failed_robots_stay_children_and_keep_their_slots_empty():
+    sim = Simulation(scenario(seed=7, max_ticks=800, faults={"ground": 2}))
+    s = sim.run().summary
+    assert s["failures"] == 2
+    assert (sim.approach.slot_of >= 0).all()
+    assert s["fallback_robots"] == 0
+
+
+def test_determinism():
+    a = run_trial(scenario(seed=11, max_ticks=400)).summary
+    b = run_trial(scenario(seed=11, max_ticks=400)).summary
+    assert strip_wall(a) == strip_wall(b)
+
+
+def test_topology_graph_is_the_star():
+    sim = Simulation(scenario(seed=1, max_ticks=5))
+    sim.run()
+    g = sim.approach.topology_graph()
+    assert g.nodes["u0"]["role"] == "hub" and g.nodes["u0"]["brain"]
+    assert sorted(g.neighbors("u0")) == [f"r{k}" for k in range(8)]
+    assert all("pos" in g.nodes[n] for n in g)
+    assert sim.approach.uav_for_role("brain") == "u0"
+
+
+def test_sixteen_robots_single_pass():
+    s = run_trial(scenario(seed=1, robots=16, obstacles=0)).summary
+    assert s["T"] == 1438 + 199
+    assert s["alpha"] == 100.0
+
+
+def test_cli_json(cli):
+    p = cli("run", "--approach", "centralized_formation", "--json", "--max-ticks", "20")
+    assert p.returncode == 0, p.stderr
+    d = json.loads(p.stdout)
+    assert d["approach"] == "centralized_formation" and d["T"] == 20
+
+
+@pytest.mark.statistical
+def test_cheap_calibration():
+    runs = [run_trial(scenario(seed=seed)).summary for seed in (1, 2, 3)]
+    rho = [r["rho"] for r in runs]
+    se = statistics.stdev(rho) / math.sqrt(len(rho))
+    assert all(r["T"] == 4101 for r in runs)
+    assert statistics.mean(r["alpha"] for r in runs) >= 99.8 - 3 * se
+    assert abs(statistics.mean(rho) - TARGET_RHO) <= RHO_BAND + 3 * se
