@@ -1,0 +1,517 @@
+"""Predetermined lanes (reference 5.5): a static UAV drives every robot along its lane.
+
+One UAV hangs 2 m above the field centre and sees the whole field. At its first step it
+splits the field into one lane per robot (:mod:`behaviors.lanes`) and assigns the lanes
+greedily; then, every tick, it sends each robot it sees exactly one command computed from
+the robot's tag in its image: a wheel setting that steers towards the next waypoint, or
+the "stopCirculating" / "normal" pair that ends the robot's own obstacle routine. All
+commands travel through the modelled network over a star (hub u0, children = robots).
+
+The robots (:class:`LaneFollower`, the original's vehicle.lua) combine the commands with
+a half-circle obstacle routine of their own. A robot that hears nothing for more than
+3 ticks has lost its hub: it reverts to the random walk with boundary reflection, as the
+study states (option ``original_lost_link`` keeps the original's last wheel speeds).
+
+The trial ends when every non-failed robot has finished its lane: it has come back out of
+the south edge on a tick >= 700 during its last pass, or, when its last pass ends in the
+north (one column per lane), it has reached its last waypoint (reference 7.5, inferred).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from commsim.approach import Approach
+from commsim.camera import PREDETERMINED_CAMERA, detect_all
+from commsim.errors import ConfigError
+from commsim.field import CELL
+from commsim.registry import register
+from commsim.world import GroundRobots, UAVs
+from topologies.star import Star
+
+from .boundary import reflect
+from .lanes import UNITS_PER_M, Lane, assign_lanes, plan_lanes, start_x
+from .rules import RandomWalkRules
+
+# ---------------------------------------------------------------- setup (reference 5.5.1)
+HUB = "u0"
+UAV_Z = 2.0
+"""UAV body altitude (m); the tag plane is 1.969 m below the camera: 9.845 mm/px."""
+UAV_RANGE = 1000.0
+ROBOT_RANGE = 1.0
+"""Radio ranges (m, reference 6); the robots never need to reach the UAV."""
+START_SOUTH_OF_FIELD = 0.1
+"""Robots start 10 cm south of the field (y = -2.1 m), facing north."""
+START_YAW = math.pi / 2
+VEHICLE50 = 5
+"""Index of vehicle50, which starts 5 cm east of its lane's left column (0.675 m)."""
+VEHICLE50_OFFSET = 0.05
+REFERENCE_ROBOTS = 8
+RAY_LENGTH = 0.05
+
+# ------------------------------------------------------ UAV control loop (reference 5.5.3)
+RECRUIT_TICK = 1
+DRIVING_TICK = 2
+REACH_PX = 2.0
+"""A waypoint is reached within 2 px (1.97 cm)."""
+ALIGN_DEG = 3.0
+"""Turn while |delta| > 3 deg, else drive straight."""
+ESCAPE_DEG = 5.0
+"""The escape spin ends ("normal") once |delta| <= 5 deg."""
+ENCOUNTER_DEG = 40.0
+"""delta > 40 deg (swung clockwise of the target) means the robot met an obstacle."""
+WINDOW_UNITS = 200.0
+"""Encounters are inferred only for |y| <= 200 units (the field, in the code's cm)."""
+CIRCULATION_BUDGET = 300
+"""Ticks after an encounter before "stopCirculating" is forced (if the tick is not missed)."""
+RESUME_LATERAL = 0.25
+RESUME_PROGRESS = 0.4
+"""Resume when |x - x0| < 0.25 and the progress along the lane > 0.4, in pixels in the
+original (2.5 mm, 3.9 mm); metre values by intent (reference 10.2 item 13)."""
+TURN_LEFT = (3.0, 10.0)
+TURN_RIGHT = (10.0, 3.0)
+CRUISE = (7.0, 7.0)
+STOP = (0.0, 0.0)
+SLOW_LEFT = (-2.0, 2.0)
+SLOW_RIGHT = (2.0, -2.0)
+NORMAL, FLAGGED, ESCAPE = 0, 1, 2
+"""UAV-side state of a robot: tracking, circulating an obstacle, spinning back on course."""
+
+# ------------------------------------------------------- robot controller (reference 5.5.3)
+NEAR_1CM, NEAR_3CM, NEAR_4CM = 0.99, 0.97, 0.96
+"""Proximity thresholds: exp(-d) for d = 1, 3 and 4 cm (reference 4.2)."""
+SPIN_RIGHT_FAST = (10.0, -10.0)
+SPIN_RIGHT_SLOW = (2.0, -2.0)
+BACK_OFF = (-4.0, -4.0)
+CREEP_RIGHT = (9.0, -3.0)
+WRAP_LEFT = (5.0, 10.0)
+PASS_RIGHT = (9.0, 3.0)
+PASS_LEFT = (3.0, 9.0)
+NUDGE_LEFT = (4.0, 7.0)
+ARC_LEFT = (3.0, 10.0)
+IMMUNITY_TICKS = 30
+"""The half-circle routine is off for 30 ticks after a circulation ends."""
+LOST_LINK_TICKS = 3
+"""More than 3 ticks without a message: the hub is lost."""
+IDLE, RECRUITED, DRIVING, SPINNING = 0, 1, 2, 3
+"""Robot phases: before "recruit", recruited, driving (phase 1), phase-2 spin."""
+
+# --------------------------------------------------------------- termination (reference 7.5)
+TERMINATION_MIN_TICK = 700
+STAGNATION_TICKS = 500
+"""k3 of the random walk: how long fallback robots may find no new cell before the end."""
+
+
+def wrap_deg(a: float) -> float:
+    """Angle in degrees wrapped to (-180, 180].
+
+    Examples
+    --------
+    >>> wrap_deg(270.0), wrap_deg(-180.0), wrap_deg(180.0)
+    (-90.0, 180.0, 180.0)
+    """
+    a = math.fmod(a, 360.0)
+    if a > 180.0:
+        a -= 360.0
+    elif a <= -180.0:
+        a += 360.0
+    return a
+
+
+class LaneSupervisor:
+    """The UAV's control loop (quadcopter.lua): lanes, tracking and encounter inference.
+
+    Parameters
+    ----------
+    lanes : list of Lane
+        The lane plan, lane order k = 1..N.
+    n : int
+        Number of robots.
+    window_px : float
+        |y| bound (px) of the encounter inference.
+    lateral_px, progress_px : float
+        The stopCirculating thresholds (px).
+    """
+
+    def __init__(self, lanes: list[Lane], n: int, window_px: float, lateral_px: float,
+                 progress_px: float, fix_budget: bool = False):
+        self.lanes = lanes
+        self.fix_budget = fix_budget
+        self.window = window_px
+        self.lateral = lateral_px
+        self.progress = progress_px
+        self.lane_of: list[Lane | None] = [None] * n
+        self.wp = [0] * n
+        self.done = [False] * n
+        self.done_tick = [0] * n
+        self.armed = [True] * n
+        self.mode = [NORMAL] * n
+        self.budget = [0] * n
+        self.x0 = [0.0] * n
+        self.y0 = [0.0] * n
+        self.stats = dict.fromkeys(("circulations", "resumed_by_position", "resumed_by_budget",
+                                    "budget_missed", "escapes"), 0)
+
+    def assign(self, robots: list[int], px: np.ndarray) -> None:
+        """Greedy lane assignment over the robots seen at the first step."""
+        lanes = self.lanes[:len(robots)]
+        for lane, q in zip(lanes, assign_lanes(lanes, px), strict=True):
+            self.lane_of[robots[q]] = lane
+
+    def on_last_leg(self, k: int) -> bool:
+        """Whether robot ``k`` is heading for (or has reached) its last waypoint."""
+        lane = self.lane_of[k]
+        return lane is not None and (self.done[k] or self.wp[k] == len(lane.waypoints) - 1)
+
+    def command(self, k: int, x: float, y: float, heading: float, tick: int):
+        """(kind, payload) for robot ``k`` at (x, y) px with image-frame heading (deg)."""
+        lane = self.lane_of[k]
+        if lane is None or self.done[k]:
+            return "setspeed", STOP
+        tx, ty = lane.waypoints[self.wp[k]]
+        if math.hypot(tx - x, ty - y) < REACH_PX:
+            self._advance(k, lane, tick)
+            return "setspeed", STOP
+        delta = wrap_deg(math.degrees(math.atan2(ty - y, tx - x)) - heading)
+        mode = self.mode[k]
+        if mode == FLAGGED:
+            return self._circulating(k, lane, x, y, delta)
+        if mode == ESCAPE:
+            return self._escape(k, delta)
+        cmd = self._track(k, delta)
+        if self.armed[k] and delta > ENCOUNTER_DEG and abs(y) <= self.window:
+            self.mode[k] = FLAGGED
+            self.x0[k], self.y0[k] = x, y
+            self.budget[k] = CIRCULATION_BUDGET
+            self.stats["circulations"] += 1
+        return cmd
+
+    def _advance(self, k: int, lane: Lane, tick: int) -> None:
+        self.wp[k] += 1
+        self.armed[k] = False  # re-armed once re-aligned and driving straight
+        if self.wp[k] == len(lane.waypoints):
+            self.done[k] = True
+            self.done_tick[k] = tick
+
+    def _track(self, k: int, delta: float):
+        if abs(delta) > ALIGN_DEG:
+            return "setspeed", TURN_LEFT if delta > 0 else TURN_RIGHT
+        self.armed[k] = True
+        return "setspeed", CRUISE
+
+    def _circulating(self, k: int, lane: Lane, x: float, y: float, delta: float):
+        self.budget[k] -= 1
+        spent = self.budget[k] <= 0 if self.fix_budget else self.budget[k] == 0
+        if self.budget[k] == 0 and abs(delta) <= ALIGN_DEG:
+            self.stats["budget_missed"] += 1
+        if abs(delta) <= ALIGN_DEG and not (self.fix_budget and spent):
+            return "setspeed", CRUISE  # no stop test: a budget reaching 0 here is missed
+        progress = (y - self.y0[k]) * lane.north[self.wp[k]]
+        back_on_line = abs(x - self.x0[k]) < self.lateral and progress > self.progress
+        if back_on_line or spent:
+            self.mode[k] = ESCAPE
+            self.stats["resumed_by_position" if back_on_line else "resumed_by_budget"] += 1
+            return "stopCirculating", None
+        return "setspeed", SLOW_LEFT
+
+    def _escape(self, k: int, delta: float):
+        if delta > ESCAPE_DEG:
+            return "setspeed", SLOW_LEFT
+        if delta < -ESCAPE_DEG:
+            return "setspeed", SLOW_RIGHT
+        self.mode[k] = NORMAL
+        self.stats["escapes"] += 1
+        return "normal", None
+
+
+class LaneFollower:
+    """The robots' controller (vehicle.lua, states A-E of reference 5.5.3), all robots.
+
+    Parameters
+    ----------
+    n : int
+        Number of robots.
+    rules : RandomWalkRules
+        The fallback rule set once the hub is lost.
+    keep_last_wheels : bool
+        Original lost-link behaviour: keep the last wheel speeds instead of the random walk.
+    """
+
+    def __init__(self, n: int, rules: RandomWalkRules, keep_last_wheels: bool):
+        self.rules = rules
+        self.keep_last_wheels = keep_last_wheels
+        self.phase = [IDLE] * n
+        self.circulating = [False] * n
+        self.immunity = [0] * n
+        self.last_heard = [0] * n
+        self.driven = [False] * n
+        self.fallback = [False] * n
+        self.fallback_since = [0] * n
+
+    def step(self, k: int, msg, overheard: bool, p, wheels: np.ndarray, tick: int) -> None:
+        """One controller step of robot ``k``.
+
+        ``msg`` is the first message addressed to it this tick (or None), ``overheard``
+        whether the hub's traffic to other robots was heard, ``p`` its proximity row.
+        """
+        if self.fallback[k]:
+            if not self.keep_last_wheels:
+                wheels[k] = self.rules.command(k, p)
+            return
+        if msg is not None or overheard:
+            self.last_heard[k] = tick
+        elif tick - self.last_heard[k] > LOST_LINK_TICKS:
+            self.fallback[k] = True
+            self.fallback_since[k] = tick
+            if not self.keep_last_wheels:
+                wheels[k] = self.rules.command(k, p)
+            return
+        if msg is not None:
+            self._receive(k, msg.kind)
+        phase = self.phase[k]
+        if phase == SPINNING:
+            wheels[k] = SPIN_RIGHT_SLOW
+        elif phase == DRIVING:
+            cmd = self._drive(k, p, msg.payload if msg is not None and msg.kind == "setspeed"
+                              else None)
+            if cmd is not None:
+                wheels[k] = cmd  # otherwise hold the last wheel speeds (C)
+
+    def _receive(self, k: int, kind: str) -> None:
+        phase = self.phase[k]
+        if kind == "recruit" and phase == IDLE:
+            self.phase[k] = RECRUITED
+        elif kind == "driving" and phase == RECRUITED:
+            self.phase[k] = DRIVING
+            self.driven[k] = True
+        elif kind == "stopCirculating" and phase == DRIVING:
+            self.phase[k] = SPINNING
+        elif kind == "normal" and phase == SPINNING:
+            self.phase[k] = DRIVING
+            self.circulating[k] = False
+            self.immunity[k] = IMMUNITY_TICKS
+
+    def _drive(self, k: int, p, setspeed):
+        cmd = None
+        if self.immunity[k] > 0:
+            self.immunity[k] -= 1
+        else:
+            cmd = self._half_circle(k, p)
+        if setspeed is not None and not self.circulating[k]:
+            cmd = self._pass_by(p, setspeed)
+        return cmd
+
+    def _half_circle(self, k: int, p):
+        """Rule A: the robot's own obstacle routine (first match wins)."""
+        if p[0] >= NEAR_3CM:
+            self.circulating[k] = True
+            return SPIN_RIGHT_FAST
+        left = p[1] > 0 or p[2] > 0
+        if left and p[0] == 0 and (p[11] >= NEAR_3CM or p[10] >= NEAR_3CM):
+            return SPIN_RIGHT_SLOW
+        if left:
+            if p[1] >= NEAR_1CM:
+                self.circulating[k] = True
+            return BACK_OFF if p[1] >= NEAR_1CM or p[2] >= NEAR_1CM else CREEP_RIGHT
+        if p[3] > 0:
+            return WRAP_LEFT
+        return None
+
+    @staticmethod
+    def _pass_by(p, setspeed):
+        """Rule B: the UAV's wheel speeds unless an object is close to the side."""
+        if p[2] >= NEAR_3CM:
+            return PASS_RIGHT
+        if p[0] == 0:
+            if p[11] >= NEAR_3CM and p[10] >= NEAR_3CM:
+                return PASS_LEFT
+            if p[10] >= NEAR_4CM:
+                return NUDGE_LEFT
+            if p[11] >= NEAR_4CM:
+                return ARC_LEFT
+        return setspeed
+
+
+@register
+class Predetermined(Approach):
+    """Predetermined lanes: a static UAV steers every robot along a boustrophedon lane."""
+
+    name = "predetermined"
+    summary = "a static UAV drives each robot along a precomputed lane (reference 5.5)"
+    ray_length = RAY_LENGTH
+    OPTIONS = {
+        "fix_vehicle50": False,  # True: vehicle50 starts at 0.625 m, its lane's column
+        "fix_pixel_scale": False,  # True: lane constants in cm at the true 0.9845 cm/px
+        "fix_resume_thresholds": False,  # True: 0.25 / 0.4 read as metres, not pixels
+        "original_lost_link": False,  # True: a robot that loses the hub keeps its wheels
+        "lost_link_own_messages": False,  # True: only messages to the robot itself count
+        "fix_budget_check": False,  # True: the 300-tick budget ends a circulation always
+    }
+
+    # ------------------------------------------------------------------ construction
+    def place(self):
+        """Robots 10 cm south of the field at their lanes' left columns; one static UAV."""
+        s, f = self.sim.scenario, self.sim.field
+        n_columns = round(f.width / CELL)
+        if s.robots > n_columns:
+            raise ConfigError("robots", f"predetermined needs at most one robot per grid "
+                                        f"column ({n_columns}) (got {s.robots})")
+        xs = start_x(s.robots, f.width)
+        if self._reference_size() and not self.opts["fix_vehicle50"]:
+            xs[VEHICLE50] += VEHICLE50_OFFSET
+        pos = np.column_stack([xs, np.full(s.robots, -f.half_h - START_SOUTH_OF_FIELD)])
+        robots = GroundRobots(pos=pos.astype(np.float64), yaw=np.full(s.robots, START_YAW))
+        uavs = UAVs(pos=np.zeros((1, 2)), yaw=np.zeros(1), z=np.array([UAV_Z]), ids=[HUB])
+        return robots, uavs
+
+    def _reference_size(self) -> bool:
+        f = self.sim.field
+        return self.sim.scenario.robots == REFERENCE_ROBOTS and f.width == 4.0
+
+    def setup(self) -> None:
+        """Lane plan, supervisor, robot controllers, star topology and radio ranges."""
+        sim = self.sim
+        n = len(sim.world.robots)
+        self.nodes = [f"r{k}" for k in range(n)]
+        self.star = Star(HUB, self.nodes)
+        sim.network.link = self.star.has_link
+        sim.radio_ranges[HUB] = UAV_RANGE
+        for node in self.nodes:
+            sim.radio_ranges[node] = ROBOT_RANGE
+        self.camera = PREDETERMINED_CAMERA
+        self.scale = self.camera.focal / self.camera.depth(UAV_Z)  # px per m at the tags
+        unit = self.scale / UNITS_PER_M if self.opts["fix_pixel_scale"] else 1.0
+        resume = UNITS_PER_M * unit if self.opts["fix_resume_thresholds"] else 1.0
+        lanes = plan_lanes(n, sim.field.width, sim.field.height, unit)
+        window = WINDOW_UNITS * sim.field.half_h / 2.0 * unit
+        self.uav = LaneSupervisor(lanes, n, window, RESUME_LATERAL * resume,
+                                  RESUME_PROGRESS * resume, self.opts["fix_budget_check"])
+        rules = RandomWalkRules(n, sim.rngs["behaviour"])
+        self.robots = LaneFollower(n, rules, self.opts["original_lost_link"])
+        self.north_ending = any(lane.ends_north for lane in lanes)
+        self.finished_lane = [False] * n
+        self.finish_tick = [0] * n
+        self.hub_dead_at = 0
+
+    # ------------------------------------------------------------------------ ticks
+    @property
+    def hub_alive(self) -> bool:
+        """Whether the UAV is up (the engine marks it failed and kills its node)."""
+        return not self.sim.world.uavs.failed[0] and HUB not in self.sim.network.dead
+
+    def control(self, tick: int) -> None:
+        """The UAV's step first (it is created first in the original), then the robots'."""
+        if self.hub_alive:
+            self._uav_step(tick)
+        r, net = self.sim.world.robots, self.sim.network
+        prox, failed, wheels = r.prox.tolist(), r.failed, r.wheels
+        firsts = [(box[0] if box else None) for box in map(net.inbox, self.nodes)]
+        # The radio is a broadcast medium: every robot overhears the hub's traffic to the
+        # others, so silence means the hub is gone, not that this robot's tag is hidden.
+        heard = any(m is not None for m in firsts) and not self.opts["lost_link_own_messages"]
+        for k, msg in enumerate(firsts):
+            if not failed[k]:
+                self.robots.step(k, msg, heard, prox[k], wheels, tick)
+        if any(self.robots.fallback):
+            self.robots.rules.tick()
+
+    def _uav_step(self, tick: int) -> None:
+        u, r, net = self.sim.world.uavs, self.sim.world.robots, self.sim.network
+        seen, bx, by = detect_all(self.camera, u.pos, u.yaw, u.z, r.pos, r.yaw,
+                                  self.sim.world.obstacles, live=~u.failed)
+        robots = np.flatnonzero(seen[0]).tolist()
+        px = (bx[0] * self.scale).tolist()
+        py = (by[0] * self.scale).tolist()
+        if tick == RECRUIT_TICK:
+            self.uav.assign(robots, np.array([[px[k], py[k]] for k in robots]).reshape(-1, 2))
+            for k in robots:
+                net.send(HUB, self.nodes[k], "recruit")
+            return
+        if tick == DRIVING_TICK:
+            for k in robots:
+                net.send(HUB, self.nodes[k], "driving")
+            return
+        heading = np.degrees(r.yaw - u.yaw[0]).tolist()
+        for k in robots:
+            kind, payload = self.uav.command(k, px[k], py[k], heading[k], tick)
+            net.send(HUB, self.nodes[k], kind, payload)
+
+    def post_step(self, tick: int) -> None:
+        """Boundary reflection for robots that fell back to the random walk."""
+        if self.opts["original_lost_link"] or not any(self.robots.fallback):
+            return
+        r, f = self.sim.world.robots, self.sim.field
+        skip = r.failed | ~np.array(self.robots.fallback)
+        reflect(r.pos, r.yaw, skip, f.half_w, f.half_h, self.sim.rngs["behaviour"])
+
+    # ------------------------------------------------------------------ termination
+    def finished(self, step: int) -> bool:
+        """Every non-failed, supervised robot has finished its lane (7.5, inferred for
+        failures and for lanes ending north); fallback robots end by stagnation (k3)."""
+        if step < TERMINATION_MIN_TICK and not self.north_ending:
+            return False
+        r = self.sim.world.robots
+        failed, fallback = r.failed, self.robots.fallback
+        south = -self.sim.field.half_h
+        ys = r.pos[:, 1].tolist()
+        complete = True
+        for k in range(len(ys)):
+            if failed[k] or fallback[k]:
+                continue
+            if not self.finished_lane[k]:
+                if self._lane_complete(k, ys[k] < south, step):
+                    self.finished_lane[k] = True
+                    self.finish_tick[k] = step
+                else:
+                    complete = False
+        if not complete:
+            return False
+        if any(fb and not failed[k] for k, fb in enumerate(fallback)):
+            return self.sim.recorder.stagnant_for() >= STAGNATION_TICKS
+        return True
+
+    def _lane_complete(self, k: int, south_of_field: bool, step: int) -> bool:
+        lane = self.uav.lane_of[k]
+        if lane is None or not self.robots.driven[k]:
+            return False
+        if lane.ends_north:
+            return self.uav.done[k]
+        return south_of_field and step >= TERMINATION_MIN_TICK and self.uav.on_last_leg(k)
+
+    # ----------------------------------------------------------- topology and results
+    def topology_graph(self):
+        """The star (hub u0, children r0..) with positions and failure flags."""
+        w = self.sim.world
+        pos = {HUB: tuple(w.uavs.pos[0].tolist())}
+        pos.update({node: tuple(w.robots.pos[k].tolist()) for k, node in enumerate(self.nodes)})
+        g = self.star.graph(pos)
+        for k, node in enumerate(self.nodes):
+            g.nodes[node]["failed"] = bool(w.robots.failed[k])
+        g.nodes[HUB]["failed"] = not self.hub_alive
+        return g
+
+    def uav_for_role(self, role: str) -> str | None:
+        """u0 is the hub while it is alive."""
+        return HUB if role == "hub" and self.hub_alive else None
+
+    def on_uav_failure(self, node: str) -> None:
+        """The hub leaves the star; robots notice the silence and fall back."""
+        if node == HUB:
+            self.star.remove(HUB)
+            self.hub_dead_at = self.sim.step
+
+    def extra_results(self) -> dict:
+        """Circulation counts, lane completion ticks and fallback use."""
+        end = self.sim.step
+        fb = self.robots
+        out = {f"predetermined_{k}": v for k, v in self.uav.stats.items()}
+        done = [t for t, ok in zip(self.finish_tick, self.finished_lane, strict=True) if ok]
+        out["lanes_completed"] = len(done)
+        out["lane_completion_ticks"] = ";".join(str(t) for t in self.finish_tick)
+        out["lane_completion_max"] = max(done) if done else 0
+        out["fallback_robots"] = sum(fb.fallback)
+        out["fallback_robot_ticks"] = sum(end - since + 1 for since, on in
+                                          zip(fb.fallback_since, fb.fallback, strict=True) if on)
+        return out
