@@ -62,6 +62,8 @@ ROOT_ROLES = ("brain", "hub")
 """Roles drawn as a star and labelled: the root of the communication graph."""
 ROLE_ORDER = ("brain", "hub", "inner", "beacon", "uav", "robot")
 FAILED_COLOR = "#D00000"
+FAILED_FILL = "#BBBBBB"
+"""Fill of a failed node's marker (crossed out in red)."""
 VISITED_COLOR = "#B9E4C9"
 OBSTACLE_COLOR = "#333333"
 ROBOT_ENLARGE = 2.0
@@ -204,7 +206,7 @@ def _draw_state(ax, graph: nx.Graph, field: Field, uavs: UAVs | None, cameras,
     if uavs is not None:
         _draw_fovs(ax, uavs, cameras, drawn)
     _draw_edges(ax, graph, pos, drawn, zorder=3)
-    _draw_nodes(ax, graph, pos, yaws, drawn, to_scale=True)
+    _draw_nodes(ax, graph, pos, yaws, drawn, to_scale=True, label_below=field.half_h - 0.3)
     drawn.positions = pos
 
 
@@ -283,38 +285,44 @@ def _draw_edges(ax, graph: nx.Graph, pos: dict, drawn: Drawn, zorder: float = 3)
 
 
 def _draw_nodes(ax, graph: nx.Graph, pos: dict, yaws: dict[str, float], drawn: Drawn,
-                to_scale: bool) -> None:
-    robots, counts = [], Counter()
+                to_scale: bool, label_below: float = math.inf) -> None:
+    """Node markers by role, root labels, red crosses; labels go under roots above
+    ``label_below`` (so they stay clear of the title)."""
+    robots, robot_colors, counts = [], [], Counter()
     for node, d in graph.nodes(data=True):
         if node not in pos:
             continue
-        role = d.get("role", "robot")
+        role, failed = d.get("role", "robot"), bool(d.get("failed"))
         counts[role] += 1
         xy = pos[node]
+        # a failed node keeps its marker shape (its role) but loses its colour
+        color = FAILED_FILL if failed else ROLE_COLORS.get(role, ROLE_COLORS["uav"])
         if role in ROOT_ROLES:
-            ax.scatter(*xy, s=260, marker="*", c=ROLE_COLORS[role], edgecolors="black",
-                       linewidths=0.8, zorder=6)
-            ax.annotate(f"{role} {node}", xy, xytext=(7, 7), textcoords="offset points",
-                        fontsize=8, fontweight="bold", zorder=8,
-                        bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none",
-                              "alpha": 0.8})
+            ax.scatter(*xy, s=260, marker="*", c=color, edgecolors="black", linewidths=0.8,
+                       zorder=6)
+            _root_label(ax, f"{role} {node}", xy, xy[1] > label_below)
             drawn.labels.append(f"{role} {node}")
         elif is_uav(node, role):
-            ax.scatter(*xy, s=110, marker=_uav_marker(yaws.get(node)), zorder=5,
-                       c=ROLE_COLORS.get(role, ROLE_COLORS["uav"]), edgecolors="black",
-                       linewidths=0.8)
+            ax.scatter(*xy, s=110, marker=_uav_marker(yaws.get(node)), zorder=5, c=color,
+                       edgecolors="black", linewidths=0.8)
         elif to_scale:
             robots.append(Circle(xy, ROBOT_RADIUS * ROBOT_ENLARGE))
+            robot_colors.append(color)
         else:
-            ax.scatter(*xy, s=60, c=ROLE_COLORS["robot"], edgecolors="black", linewidths=0.6,
-                       zorder=5)
-        if d.get("failed"):
+            ax.scatter(*xy, s=60, c=color, edgecolors="black", linewidths=0.6, zorder=5)
+        if failed:
             ax.scatter(*xy, s=90, marker="x", c=FAILED_COLOR, linewidths=2.2, zorder=7)
             drawn.crossed.append(str(node))
     if robots:
-        ax.add_collection(PatchCollection(robots, facecolors=ROLE_COLORS["robot"],
+        ax.add_collection(PatchCollection(robots, facecolors=robot_colors,
                                           edgecolors="black", linewidths=0.6, zorder=4))
     drawn.markers = {r: counts[r] for r in sorted(counts, key=_role_rank)}
+
+
+def _root_label(ax, text: str, xy, below: bool) -> None:
+    ax.annotate(text, xy, xytext=(7, -9 if below else 7), textcoords="offset points",
+                va="top" if below else "baseline", fontsize=8, fontweight="bold", zorder=8,
+                bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.8})
 
 
 def _role_rank(role: str) -> int:
@@ -492,9 +500,13 @@ def draw_tree(ax, graph: nx.Graph, title: str | None = None, legend: bool = True
     _draw_nodes(ax, graph, pos, {}, drawn, to_scale=False)
     if labels and graph.number_of_nodes() <= 60:
         for node, (x, y) in pos.items():
-            if graph.nodes[node].get("role") not in ROOT_ROLES:
-                ax.annotate(str(node), (x, y), xytext=(0, -11), textcoords="offset points",
-                            ha="center", va="top", fontsize=7, color="#444444")
+            if graph.nodes[node].get("role") in ROOT_ROLES:
+                continue
+            # parents get their label on the left, clear of the links to their children
+            parent = any(pos[k][1] < y for k in graph.neighbors(node) if k in pos)
+            ax.annotate(str(node), (x, y), xytext=(-8, 0) if parent else (0, -11),
+                        textcoords="offset points", ha="right" if parent else "center",
+                        va="center" if parent else "top", fontsize=7, color="#444444")
     _tree_axes(ax, pos, graph)
     ax.set_title(title or "communication tree (hops from the root)", fontsize=10)
     if legend:
@@ -551,8 +563,9 @@ def snapshot_strip(trace: Trace, ticks: list[int], tree: bool = False):
         One per field panel (then one per tree panel when ``tree``).
     """
     n, rows = len(ticks), 2 if tree else 1
-    fig = new_figure(figsize=(3.6 * n + 1.8, 3.8 * rows))
-    axes = fig.subplots(rows, n, squeeze=False)
+    fig = new_figure(figsize=(3.6 * n + 1.8, 3.8 + 2.8 * (rows - 1)))
+    axes = fig.subplots(rows, n, squeeze=False,
+                        height_ratios=[1.0, 0.7] if tree else None)
     kinds, drawn = trace_kinds(trace), []
     for j, tick in enumerate(ticks):
         frame = trace.frame_at(tick)
