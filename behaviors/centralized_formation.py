@@ -246,11 +246,7 @@ class CentralizedFormation(Approach):
             msgs = net.inbox(node)
             parent = self.parent[k]
             if parent is None:
-                for m in msgs:
-                    if m.kind == "recruit":
-                        net.send(node, m.sender, "ack")
-                        self._join(k, m.sender)
-                        break
+                self._unparented(k, tick, msgs)
                 wheels[k] = self.rw.command(k, prox[k]) if self.fallen[k] else STOP
                 continue
             orders = parse_orders(msgs, parent)
@@ -267,6 +263,29 @@ class CentralizedFormation(Approach):
                 wheels[k] = self.rw.command(k, prox[k]) if self.fallen[k] else STOP
             else:
                 wheels[k] = self.rules.command(k, tick, prox[k], orders)
+
+    def _unparented(self, k: int, tick: int, msgs) -> None:
+        """A robot without a parent acks the first recruit (reference 5.3.2 step 2).
+
+        Two robustness rules for faulty networks (no reference): a "drive" from a UAV it
+        is not the child of is answered with "lost_bye" (its own "lost_bye" was lost),
+        and after the warm-up a robot that has waited 3 ticks without a recruit falls back
+        to the random walk, as a robot that lost its parent does.
+        """
+        net, node = self.sim.network, self.nodes[k]
+        for m in msgs:
+            if m.kind == "recruit":
+                net.send(node, m.sender, "ack")
+                self._join(k, m.sender)
+                return
+        for m in msgs:
+            if m.kind == "drive":
+                net.send(node, m.sender, "lost_bye")
+                break
+        if not self.fallen[k] and tick > self.warmup_ticks:
+            self.silent[k] += 1
+            if self.silent[k] >= LOST_TICKS:
+                self._leave(k)
 
     def _join(self, k: int, parent: str) -> None:
         self.parent[k] = parent
