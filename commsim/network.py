@@ -29,9 +29,10 @@ see ``docs/network.md`` for the cost argument.
 from __future__ import annotations
 
 import math
-from collections import defaultdict, deque
+from collections import Counter, defaultdict, deque
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
+from operator import attrgetter
 from typing import Any
 
 import numpy as np
@@ -68,6 +69,12 @@ def _always(sender: str, receiver: str) -> bool:
 
 def _link_key(a: str, b: str) -> tuple[str, str]:
     return (a, b) if a <= b else (b, a)
+
+
+_SENDER_KIND_SENT = attrgetter("sender", "kind", "sent")
+_RECEIVER = attrgetter("receiver")
+_RNG_BLOCK = 1024
+"""Uniforms are drawn from the rng this many at a time: a scalar draw costs ~1 us."""
 
 
 class Network:
@@ -116,8 +123,11 @@ class Network:
         self._queues: dict[str, deque[Message]] = {}  # only nodes with a non-empty queue
         self._credit: dict[str, int] = {}  # byte credit carried by a backlogged node
         self._ge_bad: dict[tuple[str, str], bool] = {}
+        self._uniforms: list[float] = []
+        self._geometry: dict[str, tuple[float, float, float]] = {}  # node -> x, y, range
         self._dark_nodes: dict[str, int] = {}  # node -> number of active blackouts
         self._dark_links: dict[tuple[str, str], int] = {}
+        self._dark = False  # any blackout on: the only case that needs per-message checks
         # Totals, kept as plain attributes because they are read often.
         self.sent = 0
         self.delivered = 0
@@ -127,7 +137,7 @@ class Network:
         self._sent: dict[tuple[str, str], int] = defaultdict(int)
         self._delivered: dict[tuple[str, str], list[int]] = {}  # -> [count, latency sum]
         self._dropped: dict[tuple[str, str, str], int] = defaultdict(int)
-        self._received: dict[str, int] = defaultdict(int)
+        self._received: Counter[str] = Counter()
         self._latency_hist: dict[int, int] = defaultdict(int)
         self._queue_peak: dict[str, int] = defaultdict(int)
         self.config = config
@@ -151,6 +161,7 @@ class Network:
                          or (c.latency_kind == "exponential" and c.latency_mean == 0.0))
         self._fixed_latency = c.latency if deterministic else 0
         self._plain = self._direct and not self._lossy and deterministic
+        self._range_check = c.range_check
 
     def set_config(self, config: NetworkConfig) -> None:
         """Swap in new parameters (a scheduled network change).
@@ -185,28 +196,41 @@ class Network:
         """
         self.sent += 1
         self._sent[sender, kind] += 1
-        if sender in self.dead or receiver in self.dead:
+        dead = self.dead
+        if dead and (sender in dead or receiver in dead):
             return self._refuse(sender, kind, "dead_node")
-        if (self._dark_nodes or self._dark_links) and self.is_blacked_out(sender, receiver):
+        if self._dark and self.is_blacked_out(sender, receiver):
             return self._refuse(sender, kind, "blackout")
         if not self.link(sender, receiver):
             return self._refuse(sender, kind, "no_link")
-        if self._config.range_check:
-            (ax, ay), (bx, by) = self.position(sender), self.position(receiver)
-            if (ax - bx) ** 2 + (ay - by) ** 2 >= self.radio_range(sender) ** 2:
+        if self._range_check:
+            geo = self._geometry
+            ax, ay, r = geo.get(sender) or self._locate(sender)
+            bx, by, _ = geo.get(receiver) or self._locate(receiver)
+            dx, dy = ax - bx, ay - by
+            if dx * dx + dy * dy >= r * r:
                 return self._refuse(sender, kind, "out_of_range")
-        msg = Message(sender, receiver, kind, payload, size, self.tick)
-        if not self._direct or sender in self._queues:
-            queue = self._queues.get(sender)
-            if queue is None:
-                queue = self._queues[sender] = deque()
-            queue.append(msg)
-        elif self._plain:
-            msg.due = due = self.tick + self._fixed_latency
-            self._due[due].append(msg)
+        tick = self.tick
+        queues = self._queues
+        if self._plain and sender not in queues:
+            due = tick + self._fixed_latency
+            self._due[due].append(Message(sender, receiver, kind, payload, size, tick, due))
+            return True
+        msg = Message(sender, receiver, kind, payload, size, tick)
+        if self._direct and sender not in queues:
+            self._transmit(msg, tick)
+        elif sender in queues:
+            queues[sender].append(msg)
         else:
-            self._transmit(msg, self.tick)
+            queues[sender] = deque((msg,))
         return True
+
+    def _locate(self, node: str) -> tuple[float, float, float]:
+        # Read once per node per tick (the cache is cleared in deliver): bodies move only
+        # in step 2, and ARGoS's radio medium also uses the positions after physics.
+        x, y = self.position(node)
+        geo = self._geometry[node] = (x, y, self.radio_range(node))
+        return geo
 
     def broadcast(self, sender: str, receivers: Iterable[str], kind: str, payload: Any = None,
                   size: int = 16) -> int:
@@ -260,7 +284,7 @@ class Network:
         skipped: list[Message] = []
         sent = 0
         blocked_on_bytes = False
-        dark = self._dark_nodes or self._dark_links
+        dark = self._dark
         while queue and (cap_msgs is None or sent < cap_msgs):
             msg = queue[0]
             if dark and self.is_blacked_out(msg.sender, msg.receiver):
@@ -289,23 +313,29 @@ class Network:
         msg.due = due = tick + (self._fixed_latency or self._draw_latency())
         self._due[due].append(msg)
 
+    def _uniform(self) -> float:
+        if not self._uniforms:
+            self._uniforms = self.rng.random(_RNG_BLOCK).tolist()[::-1]
+        return self._uniforms.pop()
+
     def _lost(self, msg: Message) -> bool:
         c = self._config
         if not self._ge:
-            return self.rng.random() < c.loss
+            return self._uniform() < c.loss
         # Gilbert-Elliott: the link's current state decides this message, then it moves.
         key = (msg.sender, msg.receiver)
         bad = self._ge_bad.get(key, False)
-        lost = self.rng.random() < (c.ge_loss_bad if bad else c.ge_loss_good)
-        if self.rng.random() < (c.ge_p_bad_good if bad else c.ge_p_good_bad):
+        lost = self._uniform() < (c.ge_loss_bad if bad else c.ge_loss_good)
+        if self._uniform() < (c.ge_p_bad_good if bad else c.ge_p_good_bad):
             self._ge_bad[key] = not bad
         return lost
 
     def _draw_latency(self) -> int:
         c = self._config
+        u = self._uniform()
         if c.latency_kind == "uniform":
-            return int(self.rng.integers(c.latency, c.latency_max + 1))
-        return c.latency + math.ceil(self.rng.exponential(c.latency_mean))
+            return c.latency + int(u * (c.latency_max - c.latency + 1))
+        return c.latency + math.ceil(-c.latency_mean * math.log1p(-u))  # Exp(mean) by inversion
 
     # ---------------------------------------------------------------------- delivery
     def deliver(self, tick: int) -> None:
@@ -315,36 +345,46 @@ class Network:
         messages in flight.
         """
         self.tick = tick
+        self._geometry = {}
         inbox: dict[str, list[Message]] = defaultdict(list)
         self._inbox = inbox
         bucket = self._due.pop(tick, None)
         if not bucket:
             return
-        dead = self.dead
-        dark = self._dark_nodes or self._dark_links
-        hist, stats, received = self._latency_hist, self._delivered, self._received
-        n = lat_sum = 0
+        if self.dead or self._dark:
+            bucket = self._screen(bucket)
         for msg in bucket:
-            receiver = msg.receiver
-            if receiver in dead:
-                self._drop(msg, "dead_node")
-                continue
-            if dark and self.is_blacked_out(msg.sender, receiver):
-                self._drop(msg, "blackout")
-                continue
-            inbox[receiver].append(msg)
-            latency = tick - msg.sent
-            hist[latency] += 1
-            st = stats.get((msg.sender, msg.kind))
+            inbox[msg.receiver].append(msg)
+        # Bookkeeping per distinct (sender, kind, send tick), counted in C: far fewer
+        # groups than messages when a hub talks to many children.
+        hist, stats = self._latency_hist, self._delivered
+        n = lat_sum = 0
+        for (sender, kind, sent), count in Counter(map(_SENDER_KIND_SENT, bucket)).items():
+            latency = tick - sent
+            hist[latency] += count
+            st = stats.get((sender, kind))
             if st is None:
-                st = stats[msg.sender, msg.kind] = [0, 0]
-            st[0] += 1
-            st[1] += latency
-            received[receiver] += 1
-            n += 1
-            lat_sum += latency
+                st = stats[sender, kind] = [0, 0]
+            st[0] += count
+            st[1] += latency * count
+            n += count
+            lat_sum += latency * count
+        self._received.update(map(_RECEIVER, bucket))
         self.delivered += n
         self.latency_sum += lat_sum
+
+    def _screen(self, bucket: list[Message]) -> list[Message]:
+        """The messages of ``bucket`` whose receiver can take them; drop the others."""
+        dead, dark = self.dead, self._dark
+        kept = []
+        for msg in bucket:
+            if msg.receiver in dead:
+                self._drop(msg, "dead_node")
+            elif dark and self.is_blacked_out(msg.sender, msg.receiver):
+                self._drop(msg, "blackout")
+            else:
+                kept.append(msg)
+        return kept
 
     def inbox(self, node: str) -> list[Message]:
         """Messages delivered to ``node`` in this tick, in transmission order."""
@@ -373,6 +413,7 @@ class Network:
         if link is not None:
             key = _link_key(*link)
             self._dark_links[key] = self._dark_links.get(key, 0) + 1
+        self._dark = bool(self._dark_nodes or self._dark_links)
 
     def end_blackout(self, node: str | None = None, link: Iterable[str] | None = None) -> None:
         """End one blackout started with the same arguments."""
@@ -383,6 +424,7 @@ class Network:
             table[key] -= 1
             if not table[key]:
                 del table[key]
+        self._dark = bool(self._dark_nodes or self._dark_links)
 
     def is_blacked_out(self, sender: str, receiver: str) -> bool:
         """Whether traffic from ``sender`` to ``receiver`` is silenced now."""
