@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import tempfile
 from collections import Counter
 from dataclasses import dataclass, field
@@ -40,6 +41,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.markers import MarkerStyle
 from matplotlib.patches import Circle, Patch, Rectangle
+from matplotlib.ticker import MultipleLocator
 
 from commsim.camera import BEACON_CAMERA, HIGH_CAMERA, PREDETERMINED_CAMERA, Camera
 from commsim.field import CELL
@@ -142,6 +144,18 @@ def node_positions(graph: nx.Graph) -> dict[str, tuple[float, float]]:
     """Planar positions of the nodes that carry ``pos``."""
     return {n: (float(d["pos"][0]), float(d["pos"][1]))
             for n, d in graph.nodes(data=True) if d.get("pos") is not None}
+
+
+def node_key(node) -> tuple:
+    """Natural sort key of a node id: ``r2`` before ``r10``.
+
+    Examples
+    --------
+    >>> sorted(["r10", "u1", "r2"], key=node_key)
+    ['r2', 'r10', 'u1']
+    """
+    m = re.fullmatch(r"(\D*)(\d+)", str(node))
+    return (m.group(1), int(m.group(2)), "") if m else (str(node), -1, str(node))
 
 
 def is_uav(node: str, role: str) -> bool:
@@ -285,7 +299,7 @@ def _draw_edges(ax, graph: nx.Graph, pos: dict, drawn: Drawn, zorder: float = 3)
 
 
 def _draw_nodes(ax, graph: nx.Graph, pos: dict, yaws: dict[str, float], drawn: Drawn,
-                to_scale: bool, label_below: float = math.inf) -> None:
+                to_scale: bool, label_below: float = math.inf, scale: float = 1.0) -> None:
     """Node markers by role, root labels, red crosses; labels go under roots above
     ``label_below`` (so they stay clear of the title)."""
     robots, robot_colors, counts = [], [], Counter()
@@ -298,20 +312,22 @@ def _draw_nodes(ax, graph: nx.Graph, pos: dict, yaws: dict[str, float], drawn: D
         # a failed node keeps its marker shape (its role) but loses its colour
         color = FAILED_FILL if failed else ROLE_COLORS.get(role, ROLE_COLORS["uav"])
         if role in ROOT_ROLES:
-            ax.scatter(*xy, s=260, marker="*", c=color, edgecolors="black", linewidths=0.8,
-                       zorder=6)
+            ax.scatter(*xy, s=260 * scale, marker="*", c=color, edgecolors="black",
+                       linewidths=0.8, zorder=6)
             _root_label(ax, f"{role} {node}", xy, xy[1] > label_below)
             drawn.labels.append(f"{role} {node}")
         elif is_uav(node, role):
-            ax.scatter(*xy, s=110, marker=_uav_marker(yaws.get(node)), zorder=5, c=color,
-                       edgecolors="black", linewidths=0.8)
+            ax.scatter(*xy, s=110 * scale, marker=_uav_marker(yaws.get(node)), zorder=5,
+                       c=color, edgecolors="black", linewidths=0.8)
         elif to_scale:
             robots.append(Circle(xy, ROBOT_RADIUS * ROBOT_ENLARGE))
             robot_colors.append(color)
         else:
-            ax.scatter(*xy, s=60, c=color, edgecolors="black", linewidths=0.6, zorder=5)
+            ax.scatter(*xy, s=60 * scale, c=color, edgecolors="black", linewidths=0.6,
+                       zorder=5)
         if failed:
-            ax.scatter(*xy, s=90, marker="x", c=FAILED_COLOR, linewidths=2.2, zorder=7)
+            ax.scatter(*xy, s=90 * scale, marker="x", c=FAILED_COLOR, linewidths=2.2 * scale,
+                       zorder=7)
             drawn.crossed.append(str(node))
     if robots:
         ax.add_collection(PatchCollection(robots, facecolors=robot_colors,
@@ -345,6 +361,9 @@ def _frame_axes(ax, field: Field, pos: dict) -> None:
     ax.set_xlim(lo[0] - FIELD_MARGIN, hi[0] + FIELD_MARGIN)
     ax.set_ylim(lo[1] - FIELD_MARGIN, hi[1] + FIELD_MARGIN)
     ax.set_aspect("equal")
+    step = 0.5 * math.ceil(max(field.width, field.height) / 5.0)  # 0.5 m on the 4 m field
+    ax.xaxis.set_major_locator(MultipleLocator(step))
+    ax.yaxis.set_major_locator(MultipleLocator(step))
     ax.set_xlabel("x (m)", fontsize=8)
     ax.set_ylabel("y (m)", fontsize=8)
     ax.tick_params(labelsize=7)
@@ -415,8 +434,9 @@ def tree_positions(graph: nx.Graph) -> tuple[dict[str, tuple[float, float]], lis
     (['u0'], (1.25, 0.0), (0.5, -1.0), (0.0, -3.5))
     """
     comps = [c for c in nx.connected_components(graph) if len(c) > 1]
-    comps.sort(key=lambda c: (_role_rank(_root(graph, c)[1]), -len(c), min(map(str, c))))
-    alone = sorted((n for c in nx.connected_components(graph) if len(c) == 1 for n in c), key=str)
+    comps.sort(key=lambda c: (_role_rank(_root(graph, c)[1]), -len(c), min(map(node_key, c))))
+    alone = sorted((n for c in nx.connected_components(graph) if len(c) == 1 for n in c),
+                   key=node_key)
     pos: dict[str, tuple[float, float]] = {}
     roots: list[str] = []
     x0, deepest = 0.0, 0
@@ -435,7 +455,7 @@ def tree_positions(graph: nx.Graph) -> tuple[dict[str, tuple[float, float]], lis
 
 def _root(graph: nx.Graph, comp) -> tuple[str, str]:
     def key(n):
-        return (_role_rank(graph.nodes[n].get("role", "robot")), -graph.degree(n), str(n))
+        return (_role_rank(graph.nodes[n].get("role", "robot")), -graph.degree(n), node_key(n))
 
     root = min(comp, key=key)
     return root, graph.nodes[root].get("role", "robot")
@@ -449,7 +469,7 @@ def _bfs_tree(graph: nx.Graph, root: str) -> dict[str, list[str]]:
         nxt = []
         for parent in frontier:
             kids = [k for k in graph.neighbors(parent) if k not in children]
-            kids.sort(key=lambda n: (_role_rank(graph.nodes[n].get("role", "robot")), str(n)))
+            kids.sort(key=lambda n: (_role_rank(graph.nodes[n].get("role", "robot")), node_key(n)))
             for k in kids:
                 children[k] = []
             children[parent] = kids
@@ -496,9 +516,11 @@ def draw_tree(ax, graph: nx.Graph, title: str | None = None, legend: bool = True
     """
     drawn = Drawn()
     pos, _ = tree_positions(graph)
+    density = _nodes_per_inch(ax, pos)
     _draw_edges(ax, graph, pos, drawn, zorder=2)
-    _draw_nodes(ax, graph, pos, {}, drawn, to_scale=False)
-    if labels and graph.number_of_nodes() <= 60:
+    _draw_nodes(ax, graph, pos, {}, drawn, to_scale=False,
+                scale=min(1.0, max(0.15, (MAX_TREE_DENSITY / max(density, 1e-9)) ** 2)))
+    if labels and density <= MAX_TREE_DENSITY:
         for node, (x, y) in pos.items():
             if graph.nodes[node].get("role") in ROOT_ROLES:
                 continue
@@ -513,6 +535,18 @@ def draw_tree(ax, graph: nx.Graph, title: str | None = None, legend: bool = True
         _legend(ax, list(drawn.edges), drawn, visited=False)
     drawn.positions = pos
     return drawn
+
+
+MAX_TREE_DENSITY = 3.2
+"""Tree nodes per inch of axes width above which labels are dropped and markers shrink."""
+
+
+def _nodes_per_inch(ax, pos: dict) -> float:
+    if not pos:
+        return 0.0
+    xs = [x for x, _ in pos.values()]
+    width_in = ax.get_position().width * ax.figure.get_figwidth()
+    return (max(xs) - min(xs) + 1) / max(width_in, 1e-9)
 
 
 def _tree_axes(ax, pos: dict, graph: nx.Graph) -> None:

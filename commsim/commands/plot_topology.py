@@ -98,6 +98,11 @@ def main(args) -> int:
     scenario = scenario_from_args(args)
     warmup = registry.get(scenario.approach).warmup_ticks
     ticks = wanted_ticks(args, warmup)
+    if ticks and max(ticks) > warmup + scenario.max_ticks:
+        flag = "--ticks" if args.ticks else "--at-steps"
+        raise ConfigError(flag, f"tick {max(ticks)} is after the trial's last tick "
+                                f"{warmup + scenario.max_ticks} (max_ticks {scenario.max_ticks}"
+                                f" after a {warmup}-tick warm-up)")
     if ticks:  # no need to run past the last tick asked for
         scenario = scenario.replace(max_ticks=max(1, min(scenario.max_ticks,
                                                          max(ticks) - warmup)))
