@@ -240,26 +240,33 @@ class Beacons(Approach):
         wheels = r.wheels
         inbox = sim.network.inbox
         rules = self.rules
+        command = rules.command
+        ids = self.robot_ids
+        self.live_robot_ticks += n - sum(failed)
         for k in range(n):
             if failed[k]:
                 continue
-            self.live_robot_ticks += 1
-            p = prox[k]
-            msgs = inbox(self.robot_ids[k])
-            cmd = None
-            if msgs:
-                last = None
-                for msg in msgs:
-                    if msg.kind == DRIVE:
-                        last = msg.payload
-                        self.drive_received += 1
-                if last is not None:
-                    self.influenced_ticks += 1
-                    if beacon_ahead(*last) and not rules.fires(p):
-                        cmd = TURN_LEFT if self.turn_dir[k] == 1 else TURN_RIGHT
-                        self.turn_ticks += 1
-            wheels[k] = cmd if cmd is not None else rules.command(k, p)
+            msgs = inbox(ids[k])
+            if msgs and self._beacon_turn(k, msgs, prox[k]):
+                continue
+            wheels[k] = command(k, prox[k])
         rules.tick()
+
+    def _beacon_turn(self, k: int, msgs: list, p: list) -> bool:
+        """Robot ``k``'s reaction to this tick's messages; True if it turned."""
+        last = None
+        for msg in msgs:
+            if msg.kind == DRIVE:
+                last = msg.payload
+                self.drive_received += 1
+        if last is None:
+            return False
+        self.influenced_ticks += 1
+        if not beacon_ahead(*last) or self.rules.fires(p):
+            return False
+        self.sim.world.robots.wheels[k] = TURN_LEFT if self.turn_dir[k] == 1 else TURN_RIGHT
+        self.turn_ticks += 1
+        return True
 
     def post_step(self, tick: int) -> None:
         """Reflection at the field edge."""

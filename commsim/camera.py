@@ -207,12 +207,13 @@ def _detect_all(focal, near, far, upos, uyaw, udepth, ulive, pos, yaw, corners, 
         half_x, half_y, disc = d * IMAGE_HALF_U / focal, d * IMAGE_HALF_V / focal, tan_max * d
         ca, sa = math.cos(uyaw[a]), math.sin(uyaw[a])
         ux, uy = upos[a, 0], upos[a, 1]
+        disc2 = disc * disc
         for k in range(n):
             dx, dy = pos[k, 0] - ux, pos[k, 1] - uy
+            if dx * dx + dy * dy > disc2:  # condition 1 is rotation-invariant: test it first
+                continue
             bx, by = ca * dx + sa * dy, -sa * dx + ca * dy
             bxs[a, k], bys[a, k] = bx, by
-            if bx * bx + by * by > disc * disc:
-                continue
             rel = yaw[k] - uyaw[a]
             cr, sr = math.cos(rel), math.sin(rel)
             ext = TAG_HALF * (abs(cr) + abs(sr))
