@@ -283,3 +283,33 @@ def test_cli_bad_input_exits_2_and_writes_nothing(tmp_path, capsys, argv):
     err = capsys.readouterr().err.strip()
     assert err.startswith("commsim: error:") and "\n" not in err
     assert list(tmp_path.iterdir()) == []
+
+
+# ------------------------------------------------------------------ the real approaches
+UAV_APPROACHES = {"beacons": ("beacon",), "centralized_formation": ("star",),
+                  "hybrid_formation": ("tree", "uav"), "predetermined": ("star",)}
+
+
+@pytest.mark.parametrize("approach", sorted(UAV_APPROACHES))
+def test_real_approach_graph_is_drawn(approach):
+    from commsim import registry
+
+    if approach not in registry.names():
+        pytest.skip(f"{approach} is not registered")
+    sim = Simulation(Scenario(approach=approach, seed=1, max_ticks=5))
+    tick = sim.warmup + 5
+    trace = Trace(stride=10**9, keep_ticks=[tick]).attach(sim)
+    sim.run()
+    g = trace.graphs[tick]
+    frame = trace.frame_at(tick)
+    d = draw_field(axes(), g, sim.layout, sim.field, uavs=frame.uavs(), cameras=trace.cameras,
+                   visited=frame.visited, tick=tick)
+    assert set(d.edges) <= set(UAV_APPROACHES[approach])
+    assert sum(d.edges.values()) == g.number_of_edges()
+    assert d.markers.get("robot") == len(sim.world.robots)
+    assert d.fovs == int((~sim.world.uavs.failed).sum()) > 0
+    if approach != "beacons":
+        assert len(d.labels) == 1  # one brain or hub
+    t = draw_tree(axes(), g)
+    assert set(t.positions) == set(g.nodes)
+    assert sorted(map(sorted, frame.graph().edges())) == sorted(map(sorted, g.edges()))
