@@ -2,9 +2,11 @@
 
 Beacon UAVs hover at a fixed pose (body z = 0.3 m, the 75 px beacon camera). Each tick a
 live beacon counts the robot tags it detects; if the count exceeds the threshold (25 % of
-the robots, the original's hard-coded ``> 2`` at N = 8) it sends one ``drive`` message to
-every robot it sees, carrying the tag centre and the midpoint of the tag's front edge in
-pixels of its image (image-centred, code-x along body +x, code-y along body +y).
+the robots, the original's hard-coded ``> 2`` at N = 8; on other fields 25 % of the
+robots a 4 x 4 m field holds at the same density, see :func:`derived_threshold`) it
+sends one ``drive`` message to every robot it sees, carrying the tag centre and the
+midpoint of the tag's front edge in pixels of its image (image-centred, code-x along body
++x, code-y along body +y).
 
 A ground robot runs rule set RW (as in random billiards) except in a tick in which a
 ``drive`` message arrived and the beacon's nadir (the image centre) lies within 90 deg
@@ -53,6 +55,7 @@ TURN_RIGHT = (7.0, -4.5)
 """Beacon escape turn for turn_dir = -1 (CW)."""
 THRESHOLD_SHARE = 0.25
 """A beacon drives its robots when it sees more than this share of all robots."""
+THRESHOLD_SCALINGS = ("density", "global")
 DRIVE = "drive"
 DRIVE_SIZE = 16
 """Bytes of a drive message: four pixel coordinates as 32-bit floats."""
@@ -78,6 +81,27 @@ def beacon_count(width: float, height: float) -> int:
     """
     area = REFERENCE_FIELD[0] * REFERENCE_FIELD[1]
     return max(1, round(REFERENCE_BEACONS * width * height / area))
+
+
+def derived_threshold(n: int, width: float, height: float, scaling: str = "density") -> float:
+    """The count a beacon must exceed to drive its robots.
+
+    ``global`` is 25 % of all N robots. ``density`` (the default) is 25 % of the robots a
+    4 x 4 m field holds at this trial's robot density, which keeps the ratio of the
+    threshold to the number of robots a beacon expects in view as in the study. Both are
+    N / 4 on the study's field (the original's hard-coded ``> 2`` at N = 8).
+
+    Examples
+    --------
+    >>> derived_threshold(8, 4.0, 4.0), derived_threshold(16, 4.0, 4.0)
+    (2.0, 4.0)
+    >>> derived_threshold(64, 8.0, 8.0), derived_threshold(64, 8.0, 8.0, "global")
+    (4.0, 16.0)
+    """
+    if scaling == "global":
+        return THRESHOLD_SHARE * n
+    area = REFERENCE_FIELD[0] * REFERENCE_FIELD[1]
+    return THRESHOLD_SHARE * n * area / (width * height)
 
 
 def random_poses(n: int, half_w: float, half_h: float, rng: np.random.Generator,
@@ -124,7 +148,8 @@ class Beacons(Approach):
         "stagnation_ticks": K3,
         "fixed_beacons": False,  # True: the repository's poses instead of the paper's draw
         "beacons": None,  # number of beacons; None: 3 per 16 m^2 (3 on the study's field)
-        "threshold": None,  # drive when count > threshold; None: count > 25 % of N
+        "threshold": None,  # drive when count > threshold; None: the 25 % rule below
+        "threshold_scaling": "density",  # None threshold on other fields: density or global
         "turn_period": K1,
         "corner_occlusion": True,  # False: test the tag centre only for occlusion
     }
@@ -139,6 +164,9 @@ class Beacons(Approach):
                                                     f"unset (got {v!r})")
         if o["beacons"] == 0:
             raise ConfigError("options.beacons", "must be >= 1 (got 0)")
+        if o["threshold_scaling"] not in THRESHOLD_SCALINGS:
+            raise ConfigError("options.threshold_scaling", f"must be one of "
+                              f"{', '.join(THRESHOLD_SCALINGS)} (got {o['threshold_scaling']!r})")
         if o["turn_period"] < 1:
             raise ConfigError("options.turn_period", f"must be >= 1 (got {o['turn_period']})")
         if o["fixed_beacons"]:
@@ -178,7 +206,12 @@ class Beacons(Approach):
         for node in self.robot_ids + self.beacon_ids:
             sim.radio_ranges[node] = RADIO_RANGE
         t = self.opts["threshold"]
-        self.threshold = t if t is not None else THRESHOLD_SHARE * n
+        if t is not None:
+            self.threshold = t
+        else:
+            s = sim.scenario
+            self.threshold = derived_threshold(n, s.field_width, s.field_height,
+                                               self.opts["threshold_scaling"])
         self.turn_dir = np.zeros(n, dtype=np.int64)
         self.pixels_per_m = BEACON_CAMERA.focal / BEACON_CAMERA.depth(BEACON_Z)
         self.detector = TagDetector(BEACON_CAMERA, len(self.beacon_ids), n, sim.world.obstacles,

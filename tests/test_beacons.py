@@ -11,6 +11,7 @@ from behaviors.beacons import (
     TURN_RIGHT,
     beacon_ahead,
     beacon_count,
+    derived_threshold,
     random_poses,
 )
 from behaviors.rules import CRUISE, SPIN_LEFT, SPIN_RIGHT
@@ -173,6 +174,20 @@ def test_threshold_is_a_quarter_of_the_robots():
     assert thr(8) == 2  # the original's hard-coded "> 2"
     assert thr(4) == 1 and thr(16) == 4
     assert thr(16, threshold=2) == 2
+    with pytest.raises(ConfigError, match="options.threshold_scaling"):
+        thr(8, threshold_scaling="local")
+
+
+def test_threshold_keeps_the_crowding_ratio_on_larger_fields():
+    assert derived_threshold(64, 8.0, 8.0) == 4.0  # 16 robots per 16 m^2, as N = 16 here
+    assert derived_threshold(64, 8.0, 8.0, "global") == 16.0
+    sc = dict(approach="beacons", robots=64, seed=2, max_ticks=400, field_width=8.0,
+              field_height=8.0, obstacles=400)
+    dens = run_trial(Scenario(**sc)).summary
+    glob = run_trial(Scenario(**sc, options={"threshold_scaling": "global"})).summary
+    assert dens["beacon_threshold"] == 4.0 and glob["beacon_threshold"] == 16.0
+    assert dens["msgs_sent"] > 0  # 12 beacons drive crowds as on the study's field
+    assert glob["msgs_sent"] < dens["msgs_sent"]
 
 
 # --------------------------------------------------------------------- the mechanism
@@ -345,7 +360,7 @@ def test_runs_for_other_sizes(n, field):
     s = r.summary
     assert s["robots"] == n and s["T"] == 600
     assert s["beacons"] == beacon_count(field, field)
-    assert s["beacon_threshold"] == n / 4
+    assert s["beacon_threshold"] == pytest.approx(derived_threshold(n, field, field))
     assert s["max_penetration_m"] < 1e-3
 
 
