@@ -67,8 +67,9 @@ REFERENCE_FIELD = (4.0, 4.0)
 REFERENCE_BEACONS = 3
 FIXED_POSES = ((-0.5, -1.0, 0.0), (1.0, 0.4, 0.0), (-0.25, 1.0, 0.0))
 """The repository's beacon poses (x, y, yaw) on the 4 x 4 m field (reference 5.2)."""
-MAX_RESTARTS = 1000
-DRAWS_PER_BEACON = 1000
+MAX_RESTARTS = 100
+DRAWS_PER_BEACON = 200
+HEX_PACKING = math.pi / (2 * math.sqrt(3))
 
 
 def beacon_count(width: float, height: float) -> int:
@@ -120,6 +121,10 @@ def random_poses(n: int, half_w: float, half_h: float, rng: np.random.Generator,
     bx, by = half_w - buffer, half_h - buffer
     if bx < 0 or by < 0:
         raise ConfigError("field_width", f"too small for beacons {buffer} m inside the edge")
+    # discs of radius separation / 2 around the nadirs cannot beat the hexagonal packing
+    packable = (2 * bx + separation) * (2 * by + separation) * HEX_PACKING
+    if n * math.pi * (separation / 2) ** 2 > packable:
+        raise _unplaceable(n, half_w, half_h, buffer, separation)
     for _ in range(MAX_RESTARTS):
         placed: list[tuple[float, float]] = []
         for _b in range(n):
@@ -133,8 +138,13 @@ def random_poses(n: int, half_w: float, half_h: float, rng: np.random.Generator,
         if len(placed) == n:
             yaw = rng.uniform(-math.pi, math.pi, size=n)
             return np.column_stack([np.array(placed).reshape(n, 2), yaw])
-    raise ConfigError("options.beacons", f"cannot place {n} beacons {separation} m apart and "
-                                         f"{buffer} m inside a {2 * half_w} x {2 * half_h} m field")
+    raise _unplaceable(n, half_w, half_h, buffer, separation)
+
+
+def _unplaceable(n, half_w, half_h, buffer, separation) -> ConfigError:
+    return ConfigError("options.beacons", f"cannot place {n} beacons {separation} m apart and "
+                                          f"{buffer} m inside a {2 * half_w} x {2 * half_h} m "
+                                          "field")
 
 
 @register
