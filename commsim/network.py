@@ -226,8 +226,8 @@ class Network:
         return True
 
     def _locate(self, node: str) -> tuple[float, float, float]:
-        # Read once per node per tick (the cache is cleared in deliver): bodies move only
-        # in step 2, and ARGoS's radio medium also uses the positions after physics.
+        # Read once per node per tick (the cache is cleared in deliver and end_tick): bodies
+        # move only in step 2, and ARGoS's radio medium also uses the positions after physics.
         x, y = self.position(node)
         geo = self._geometry[node] = (x, y, self.radio_range(node))
         return geo
@@ -255,6 +255,7 @@ class Network:
     def end_tick(self, tick: int) -> None:
         """After the controllers: every node transmits what its capacity allows."""
         self.tick = tick
+        self._geometry = {}
         if not self._queues:
             return
         limit = self._config.queue_limit
@@ -445,11 +446,11 @@ class Network:
 
     @property
     def sent_by_kind(self) -> dict[str, int]:
-        """Messages sent, by kind."""
+        """Messages sent, by kind (0 for a kind never sent)."""
         out: dict[str, int] = defaultdict(int)
         for (_, kind), n in self._sent.items():
             out[kind] += n
-        return dict(out)
+        return out
 
     def latency_percentile(self, q: float) -> int:
         """Nearest-rank ``q``-th percentile (0 < q <= 100) of delivered latencies (ticks).
