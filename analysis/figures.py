@@ -8,6 +8,7 @@ approach, so an approach looks the same in every figure.
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -153,8 +154,12 @@ def distributions(ok: pd.DataFrame, metric: str, approaches: Sequence[str],
         (f"n = {n.min()}–{n.max()}" if len(n) else "n = 0")
     width = max(7.0, 1.1 + 0.45 * len(approaches) * len(conditions))
     fig, ax = plt.subplots(figsize=(min(width, 18.0), 4.8))
-    sns.boxplot(data=data, x="condition", y=metric, hue="approach", hue_order=list(approaches),
-                order=list(conditions), palette=colors, ax=ax, fliersize=2.5, linewidth=1)
+    with warnings.catch_warnings():
+        # seaborn 0.13 passes matplotlib's deprecated ``vert`` to boxplot
+        warnings.simplefilter("ignore", matplotlib.MatplotlibDeprecationWarning)
+        sns.boxplot(data=data, x="condition", y=metric, hue="approach",
+                    hue_order=list(approaches), order=list(conditions), palette=colors, ax=ax,
+                    fliersize=2.5, linewidth=1)
     ax.set_xlabel("condition")
     ax.set_ylabel(METRIC_LABELS.get(metric, metric))
     ax.set_title(f"{_cap(METRIC_LABELS.get(metric, metric))} per approach and condition "
