@@ -554,7 +554,7 @@ def _tree_axes(ax, pos: dict, graph: nx.Graph) -> None:
         ax.set_axis_off()
         return
     xs, ys = zip(*pos.values(), strict=True)
-    ax.set_xlim(min(xs) - 0.8, max(xs) + 0.8)
+    ax.set_xlim(min(xs) - 1.0, max(xs) + 0.8)  # room for a parent label on the left
     ax.set_ylim(min(ys) - 0.8, max(ys) + 0.6)
     ax.set_xticks([])
     depths = sorted({int(-y) for y in ys if float(y).is_integer()})
