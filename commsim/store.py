@@ -4,11 +4,14 @@ A results folder holds::
 
     manifest.json        config, versions, times, the ordered conditions
     parts/*.parquet      finished trials, a few per file, written while the sweep runs
-    summaries.parquet    one row per trial                      (written at the end)
-    alpha.parquet        trial_id, step, alpha (%, float32)     (written at the end)
-    rho.parquet          trial_id, step, rho
-    cell_time.parquet    trial_id, rows, cols, cells (row-major list, int32)
-    events.parquet       trial_id, step, label
+    summaries.parquet    one row per trial: the summary columns     (written at the end)
+    alpha.parquet        trial_id, alpha (list of float32 %, steps 1..T)
+    rho.parquet          trial_id, step, rho (lists)
+    cell_time.parquet    trial_id, rows, cols, cells (row-major list of int32)
+    events.parquet       trial_id, step, label (lists)
+
+The series tables hold one row per trial with list columns, which keeps a full study
+small and fast to merge; the loaders return them long (one row per step).
 
 Every file is written under a temporary name, synced and renamed into place, so a
 reader never sees half a file. While a sweep runs, or after it was killed, its trials
@@ -95,6 +98,15 @@ def write_json_atomic(data: dict, path: str | Path) -> Path:
 
 
 # ------------------------------------------------------------------------ part files
+SERIES_SCHEMA = {
+    "alpha": {"alpha": pa.list_(pa.float32())},
+    "rho": {"step": pa.list_(pa.int32()), "rho": pa.list_(pa.float64())},
+    "events": {"step": pa.list_(pa.int32()), "label": pa.list_(pa.string())},
+    "cell_time": {"rows": pa.int32(), "cols": pa.int32(), "cells": pa.list_(pa.int32())},
+}
+"""Per-trial series tables: kind -> column -> Arrow type (one row per ok trial)."""
+
+
 def _column(values: list) -> pa.Array:
     """An Arrow column; values of mixed types fall back to their JSON text."""
     try:
@@ -105,31 +117,23 @@ def _column(values: list) -> pa.Array:
 
 
 def _series_columns(records: list[dict]) -> dict[str, pa.Array]:
-    def lists(key, typ):
-        return pa.array([None if r.get(key) is None else np.asarray(r[key]) for r in records],
-                        type=pa.list_(typ))
-
-    shapes = [None if r.get("cell_time") is None else r["cell_time"].shape for r in records]
-    return {
-        f"{SERIES}alpha": lists("alpha", pa.float32()),
-        f"{SERIES}cell_rows": pa.array([s and s[0] for s in shapes], type=pa.int32()),
-        f"{SERIES}cell_cols": pa.array([s and s[1] for s in shapes], type=pa.int32()),
-        f"{SERIES}cells": pa.array([None if r.get("cell_time") is None
-                                    else np.asarray(r["cell_time"]).ravel() for r in records],
-                                   type=pa.list_(pa.int32())),
-        f"{SERIES}rho_step": lists("rho_step", pa.int32()),
-        f"{SERIES}rho": lists("rho", pa.float64()),
-        f"{SERIES}event_step": lists("event_step", pa.int32()),
-        f"{SERIES}event_label": pa.array([r.get("event_label") for r in records],
-                                         type=pa.list_(pa.string())),
-    }
+    cols = {}
+    for kind, schema in SERIES_SCHEMA.items():
+        for name, typ in schema.items():
+            values = [(r.get("series") or {}).get(kind, {}).get(name) for r in records]
+            values = [v if v is None or not isinstance(v, np.ndarray) else v.ravel()
+                      for v in values]
+            cols[f"{SERIES}{kind}.{name}"] = pa.array(values, type=typ)
+    return cols
 
 
 def part_table(records: list[dict]) -> pa.Table:
-    """One part file's table: a row per trial, summary columns plus series lists.
+    """One part file's table: a row per trial, summary columns plus series columns.
 
-    Each record has ``row`` (flat dict of the summary row) and optional ``alpha``,
-    ``cell_time``, ``rho_step``, ``rho``, ``event_step``, ``event_label``.
+    Each record has ``row`` (flat dict: the summary row) and, for an ok trial,
+    ``series``: kind -> column -> value, as in :data:`SERIES_SCHEMA` (``alpha``:
+    ``{"alpha": array}``, ``rho``: ``{"step", "rho"}``, ``events``: ``{"step",
+    "label"}``, ``cell_time``: ``{"rows", "cols", "cells"}``).
     """
     keys: list[str] = []
     for r in records:
@@ -139,53 +143,25 @@ def part_table(records: list[dict]) -> pa.Table:
     return pa.table(cols)
 
 
-def _expand_lists(ids: pa.ChunkedArray, lists: pa.ChunkedArray, name: str,
-                  steps: pa.ChunkedArray | None = None) -> pa.Table:
-    """Long table (trial_id, step, name) from a list column; step is 1.. unless given."""
-    lengths = pc.fill_null(pc.list_value_length(lists), 0).to_numpy().astype(np.int64)
-    values = pc.list_flatten(lists)
-    trial = np.repeat(ids.to_numpy(zero_copy_only=False), lengths)
-    if steps is None:
-        starts = np.repeat(np.cumsum(lengths) - lengths, lengths)
-        step = (np.arange(lengths.sum()) - starts + 1).astype(np.int32)
-    else:
-        step = pc.list_flatten(steps)
-    return pa.table({"trial_id": pa.array(trial, type=pa.string()), "step": step,
-                     name: values})
-
-
 def _part_view(table: pa.Table, kind: str) -> pa.Table:
-    """One consolidated table's shape from a part table."""
-    ids = table["trial_id"]
+    """One consolidated table's rows from a part table (series: ok trials only)."""
     if kind == "summaries":
         return table.select([c for c in table.column_names if not c.startswith(SERIES)])
-    if kind == "alpha":
-        return _expand_lists(ids, table[f"{SERIES}alpha"], "alpha")
-    if kind == "rho":
-        return _expand_lists(ids, table[f"{SERIES}rho"], "rho", table[f"{SERIES}rho_step"])
-    if kind == "events":
-        return _expand_lists(ids, table[f"{SERIES}event_label"], "label",
-                             table[f"{SERIES}event_step"])
-    cells = table.filter(pc.is_valid(table[f"{SERIES}cells"]))
-    return pa.table({"trial_id": cells["trial_id"].cast(pa.string()),
-                     "rows": cells[f"{SERIES}cell_rows"], "cols": cells[f"{SERIES}cell_cols"],
-                     "cells": cells[f"{SERIES}cells"]})
-
-
-PART_COLUMNS = {"alpha": ["alpha"], "rho": ["rho_step", "rho"],
-                "events": ["event_step", "event_label"],
-                "cell_time": ["cell_rows", "cell_cols", "cells"]}
+    names = list(SERIES_SCHEMA[kind])
+    cols = {"trial_id": table["trial_id"].cast(pa.string())}
+    cols.update({n: table[f"{SERIES}{kind}.{n}"] for n in names})
+    t = pa.table(cols)
+    return t.filter(pc.is_valid(t[names[-1]]))
 
 
 def _read_part(path: Path, kind: str | None = None) -> pa.Table:
     """A part file, only the columns ``kind`` needs (all without ``kind``)."""
     if kind is None:
         return pq.read_table(path)
-    names = pq.read_schema(path).names
     if kind == "summaries":
-        cols = [c for c in names if not c.startswith(SERIES)]
+        cols = [c for c in pq.read_schema(path).names if not c.startswith(SERIES)]
     else:
-        cols = ["trial_id"] + [SERIES + c for c in PART_COLUMNS[kind]]
+        cols = ["trial_id"] + [f"{SERIES}{kind}.{n}" for n in SERIES_SCHEMA[kind]]
     return pq.read_table(path, columns=cols)
 
 
@@ -264,32 +240,22 @@ def _merge_summaries(tables: list[pa.Table], manifest: dict) -> pd.DataFrame:
     return df[_column_order(df, manifest)]
 
 
-def _merge_series(tables: list[pa.Table], order: list[str]) -> pa.Table:
-    """Concatenate, keeping each trial's rows from the first table that has it."""
-    seen: set[str] = set()
-    kept = []
-    for t in tables:
-        if not t.num_rows:
-            continue
-        ids = t["trial_id"]
-        if seen:
-            t = t.filter(pc.invert(pc.is_in(ids, value_set=pa.array(sorted(seen),
-                                                                     type=ids.type))))
-        kept.append(t)
-        seen.update(pc.unique(t["trial_id"]).to_pylist())
-    if not kept:
+def _merge_series(tables: list[pa.Table], order: list[str]) -> pa.Table | None:
+    """One row per trial (its first), in ``order`` (unknown trials last)."""
+    tables = [t for t in tables if t.num_rows]
+    if not tables:
         return None
-    t = pa.concat_tables(kept, promote_options="default")
-    rank = pc.index_in(t["trial_id"], value_set=pa.array(order, type=pa.string()))
-    t = t.append_column("_rank", pc.fill_null(rank, len(order)))
-    keys = [("_rank", "ascending")] + ([("step", "ascending")] if "step" in t.column_names
-                                       else [])
-    return t.sort_by(keys).drop_columns(["_rank"])
+    t = pa.concat_tables(tables, promote_options="default")
+    ids = t["trial_id"].to_pylist()
+    rank = {tid: k for k, tid in enumerate(order)}
+    first: dict[str, int] = {}
+    for k, tid in enumerate(ids):
+        first.setdefault(tid, k)
+    keep = sorted(first.values(), key=lambda k: (rank.get(ids[k], len(rank)), ids[k]))
+    return t.take(pa.array(keep, type=pa.int64()))
 
 
-def _series(root: Path, kind: str) -> pa.Table | None:
-    root = _check_folder(root)
-    order = load_summaries(root)["trial_id"].tolist()
+def _series(root: Path, kind: str, order: list[str]) -> pa.Table | None:
     return _merge_series(_sources(root, kind), order)
 
 
@@ -324,45 +290,88 @@ def load_summaries(results_dir: str | Path) -> pd.DataFrame:
     return _merge_summaries(_sources(root, "summaries"), _read_manifest(root))
 
 
-def _with_conditions(df: pd.DataFrame, root: Path) -> pd.DataFrame:
-    manifest = _read_manifest(root)
-    summ = load_summaries(root)
-    cols = [c for c in ["trial_id", "condition_id", "replicate"]
-            + manifest.get("condition_keys", []) if c in summ.columns]
-    return df.merge(summ[cols], on="trial_id", how="left", sort=False)
-
-
-def load_alpha(results_dir: str | Path, conditions: bool = True) -> pd.DataFrame:
+def load_alpha(results_dir: str | Path, conditions: bool = True,
+               every: int = 1) -> pd.DataFrame:
     """Completeness per recorded step, long: ``trial_id, step, alpha`` (float32, %).
 
-    With ``conditions`` (default) the condition columns of :func:`load_summaries`
-    (``condition_id``, ``replicate`` and the condition keys) are joined on. Failed
-    trials have no rows.
+    Parameters
+    ----------
+    results_dir
+        The sweep's results folder.
+    conditions
+        Join the condition columns of :func:`load_summaries` (``condition_id``,
+        ``replicate`` and the condition keys).
+    every
+        Keep only steps that are multiples of ``every``, and each trial's last step:
+        a full study thinned before it is built in memory.
+
+    Failed trials have no rows.
     """
-    return _long(results_dir, "alpha", ["trial_id", "step", "alpha"], conditions)
+    return _long(results_dir, "alpha", conditions, every)
 
 
 def load_rho(results_dir: str | Path, conditions: bool = True) -> pd.DataFrame:
     """Uniformity every 100 recorded steps, long: ``trial_id, step, rho``."""
-    return _long(results_dir, "rho", ["trial_id", "step", "rho"], conditions)
+    return _long(results_dir, "rho", conditions)
 
 
 def load_events(results_dir: str | Path) -> pd.DataFrame:
     """Timed events of every trial (faults...), long: ``trial_id, step, label``."""
-    return _long(results_dir, "events", ["trial_id", "step", "label"], False)
+    return _long(results_dir, "events", False)
 
 
-def _long(results_dir, kind: str, columns: list[str], conditions: bool) -> pd.DataFrame:
+def _steps(t: pa.Table, kind: str, lengths: np.ndarray) -> np.ndarray:
+    if kind == "alpha":  # alpha holds every recorded step 1..T
+        starts = np.repeat(np.cumsum(lengths) - lengths, lengths)
+        return (np.arange(lengths.sum()) - starts + 1).astype(np.int32)
+    return pc.list_flatten(t["step"]).to_numpy().astype(np.int32)
+
+
+def _long(results_dir, kind: str, conditions: bool, every: int = 1) -> pd.DataFrame:
+    """A series table exploded to one row per step, optionally thinned and joined."""
     root = _check_folder(results_dir)
-    t = _series(root, kind)
-    df = pd.DataFrame(columns=columns) if t is None else t.to_pandas()
-    return _with_conditions(df, root) if conditions else df
+    summ = load_summaries(root)
+    value_cols = [c for c in SERIES_SCHEMA[kind] if c != "step"]
+    t = _series(root, kind, summ["trial_id"].tolist())
+    if t is None:
+        df = pd.DataFrame({c: pd.Series(dtype=object) for c in
+                           ["trial_id", "step", *value_cols]})
+        return _join_conditions(df, summ, root, np.zeros(0, dtype=np.int64)) \
+            if conditions else df
+    lengths = pc.fill_null(pc.list_value_length(t[value_cols[0]]), 0).to_numpy()
+    lengths = lengths.astype(np.int64)
+    trial = np.repeat(np.arange(t.num_rows), lengths)
+    step = _steps(t, kind, lengths)
+    if every > 1:
+        last = np.zeros(len(step), dtype=bool)
+        last[np.cumsum(lengths)[lengths > 0] - 1] = True
+        keep = (step % every == 0) | last
+        trial, step = trial[keep], step[keep]
+    cols = {"trial_id": t["trial_id"].take(pa.array(trial)), "step": step}
+    for c in value_cols:
+        values = pc.list_flatten(t[c])
+        cols[c] = values.filter(pa.array(keep)) if every > 1 else values
+    df = pa.table(cols).to_pandas()
+    if not conditions:
+        return df
+    row_of = pd.Index(summ["trial_id"]).get_indexer(t["trial_id"].to_pylist())
+    return _join_conditions(df, summ, root, row_of[trial])
+
+
+def _join_conditions(df: pd.DataFrame, summ: pd.DataFrame, root: Path,
+                     pos: np.ndarray) -> pd.DataFrame:
+    """Add the condition columns of each row's trial (``pos``: its summary row)."""
+    keys = _read_manifest(root).get("condition_keys", [])
+    for c in [c for c in ["condition_id", "replicate", *keys] if c in summ.columns]:
+        df[c] = summ[c].array.take(pos)
+    return df
 
 
 def load_cell_time(results_dir: str | Path) -> dict[str, np.ndarray]:
     """Cell-time matrices: ``trial_id`` -> 2-D int32 array (ticks per cell, row-major as
     :attr:`commsim.engine.TrialResult.cell_time`). Failed trials are absent."""
-    t = _series(_check_folder(results_dir), "cell_time")
+    root = _check_folder(results_dir)
+    t = _series(root, "cell_time", load_summaries(root)["trial_id"].tolist())
     if t is None:
         return {}
     out = {}

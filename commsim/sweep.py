@@ -366,14 +366,20 @@ def execute_trial(scenario: dict, plugins: tuple[str, ...] = ()) -> dict[str, An
         result = run_trial(Scenario.from_dict(scenario))
     except Exception:  # a failing trial is a result, not the end of the sweep
         return {"status": "failed", "error": traceback.format_exc()}
-    return {"status": "ok", "error": "",
-            "summary": dict(result.summary),
-            "alpha": np.asarray(result.alpha, dtype=np.float32),
-            "cell_time": np.asarray(result.cell_time, dtype=np.int32),
-            "rho_step": np.array([s for s, _ in result.rho], dtype=np.int32),
-            "rho": np.array([r for _, r in result.rho], dtype=np.float64),
-            "event_step": np.array([s for s, _ in result.events], dtype=np.int32),
-            "event_label": [str(label) for _, label in result.events]}
+    return {"status": "ok", "error": "", "summary": dict(result.summary),
+            "series": _series(result)}
+
+
+def _series(result) -> dict[str, dict[str, Any]]:
+    """The compact series of a trial, as :data:`commsim.store.SERIES_SCHEMA` lays out."""
+    cells = np.asarray(result.cell_time, dtype=np.int32)
+    return {"alpha": {"alpha": np.asarray(result.alpha, dtype=np.float32)},
+            "rho": {"step": np.array([s for s, _ in result.rho], dtype=np.int32),
+                    "rho": np.array([r for _, r in result.rho], dtype=np.float64)},
+            "events": {"step": np.array([s for s, _ in result.events], dtype=np.int32),
+                       "label": [str(label) for _, label in result.events]},
+            "cell_time": {"rows": cells.shape[0], "cols": cells.shape[1],
+                          "cells": cells.ravel()}}
 
 
 def _scalar(value: Any) -> Any:
@@ -395,9 +401,7 @@ def _record(trial: Trial, outcome: dict[str, Any]) -> dict[str, Any]:
     for key, value in summary.items():
         row.setdefault(key, _scalar(value))  # condition values win over echoes
     row["status"], row["error"] = outcome["status"], outcome["error"]
-    record = {k: v for k, v in outcome.items() if k not in ("summary", "status", "error")}
-    record["row"] = row
-    return record
+    return {"row": row, "series": outcome.get("series")}
 
 
 def _failure(exc_text: str) -> dict[str, Any]:

@@ -29,10 +29,11 @@ def record(tid, cond="c1", rep=0, status="ok", **extra):
         return {"row": {k: row[k] for k in ("trial_id", "condition_id", "replicate", "seed",
                                              "robots", "status", "error")}}
     n = 3 + rep
-    return {"row": row, "alpha": np.linspace(1, 50, n, dtype=np.float32),
-            "cell_time": np.arange(6, dtype=np.int32).reshape(2, 3) + rep,
-            "rho_step": np.array([100], dtype=np.int32), "rho": np.array([-3.0]),
-            "event_step": np.array([2], dtype=np.int32), "event_label": [f"ev {tid}"]}
+    return {"row": row, "series": {
+        "alpha": {"alpha": np.linspace(1, 50, n, dtype=np.float32)},
+        "cell_time": {"rows": 2, "cols": 3, "cells": np.arange(6, dtype=np.int32) + rep},
+        "rho": {"step": np.array([100], dtype=np.int32), "rho": np.array([-3.0])},
+        "events": {"step": np.array([2], dtype=np.int32), "label": [f"ev {tid}"]}}}
 
 
 @pytest.fixture
@@ -64,6 +65,16 @@ def test_loaders_return_dataframes_in_sweep_order(store):
     assert cells["c1-001"][1, 2] == 6
     assert load_rho(store.root)["rho"].tolist() == [-3.0] * 3
     assert sorted(load_events(store.root)["label"]) == ["ev c0-000", "ev c1-000", "ev c1-001"]
+
+
+def test_alpha_can_be_thinned(store):
+    store.write_part([record("c1-000", rep=0), record("c1-001", rep=7)])  # 3 and 10 steps
+    thin = load_alpha(store.root, conditions=False, every=4)
+    assert thin.groupby("trial_id", sort=False)["step"].apply(list).to_dict() == {
+        "c1-000": [3], "c1-001": [4, 8, 10]}
+    full = load_alpha(store.root, conditions=False).set_index(["trial_id", "step"])
+    assert (thin.set_index(["trial_id", "step"])["alpha"] == full.loc[
+        thin.set_index(["trial_id", "step"]).index, "alpha"]).all()
 
 
 def test_summary_columns_are_the_union_over_chunks(store):
@@ -100,7 +111,9 @@ def test_a_trial_seen_twice_keeps_one_row(store):
     assert df["trial_id"].tolist() == ["c1-000", "c1-001"]
     assert not load_alpha(store.root).duplicated(["trial_id", "step"]).any()
     store.consolidate()
-    assert len(pd.read_parquet(store.root / "alpha.parquet")) == 3 + 4
+    assert pd.read_parquet(store.root / "alpha.parquet")["trial_id"].tolist() == ["c1-000",
+                                                                                 "c1-001"]
+    assert len(load_alpha(store.root)) == 3 + 4
 
 
 def test_a_retried_trial_keeps_its_ok_row(store):
