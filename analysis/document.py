@@ -25,7 +25,7 @@ class Heading:
 
 @dataclass
 class Text:
-    """A paragraph; ``**bold**`` and ``code`` are left as Markdown and mapped to HTML."""
+    """A paragraph; Markdown bold, italics and backtick code are mapped to HTML too."""
 
     text: str
 
@@ -93,6 +93,7 @@ def _inline_html(text: str) -> str:
 
     text = html.escape(text)
     text = re.sub(r"\*\*(.+?)\*\*", r"<strong>\1</strong>", text)
+    text = re.sub(r"\*(.+?)\*", r"<em>\1</em>", text)
     return re.sub(r"`(.+?)`", r"<code>\1</code>", text)
 
 

@@ -278,7 +278,7 @@ def build_blocks(analysis: Analysis, fig_dir: Path, title: str) -> list:
              "−√(Σ|v − median v| / visited cells) in √ticks (closer to 0 is more uniform); "
              "**T** = sweep time in ticks of 1/25 s (lower is faster).")]
 
-    blocks += [Heading("Trials"), _counts_table(df, approaches, conditions)]
+    blocks += [Heading("Trials"), _counts_table(df, res.approaches, res.conditions)]
     blocks.append(Heading("Failed trials", 3))
     if failed.empty:
         blocks.append(Text("No trial failed."))

@@ -135,7 +135,9 @@ def test_tests_tables_content(built):
 
 def test_write_report_replaces_atomically(tmp_path):
     df, alpha = synthetic(reps=3)
-    base = df[(df.approach != "predetermined") & (df.robots == 8) & (df["faults.ground"] == 0)]
+    base = df[(df.approach != "predetermined") & (df.robots.isin([8, 4]))
+              & (df["faults.ground"] == 0)].copy()
+    base.loc[base.robots == 4, "status"] = "failed"  # a condition with no successful trial
     results = ResultSet(base, None)
     out = tmp_path / "r"
     out.mkdir()
@@ -143,7 +145,9 @@ def test_write_report_replaces_atomically(tmp_path):
     write_report(results, out, compare=False)
     assert not (out / "stale.txt").exists() and (out / "report.html").is_file()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["r"]  # no temp dirs left
-    assert "## Comparison with the study" not in (out / "report.md").read_text()
+    md = (out / "report.md").read_text()
+    assert "## Comparison with the study" not in md
+    assert "| robots=4 | 0/3 | 0/3 |" in md and "7 failed trials" in md  # + t0003
 
 
 # ------------------------------------------------------------------ commands
