@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import sys
 import time
 from importlib import resources
 from pathlib import Path
@@ -29,10 +30,11 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--trials", type=int, default=DEFAULT_TRIALS, metavar="N",
                    help=f"trials per approach and condition (default {DEFAULT_TRIALS}; "
                         "the study used 50)")
-    p.add_argument("--workers", type=int, help="local processes (default: all cores)")
+    p.add_argument("--workers", type=int, metavar="N",
+                   help="local processes (default: all cores)")
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="Dask scheduler address (tcp://host:8786), or 'local'")
-    p.add_argument("--out", default=DEFAULT_OUT,
+    p.add_argument("--out", default=DEFAULT_OUT, metavar="DIR",
                    help=f"results folder (default ./{DEFAULT_OUT}); the report goes to "
                         "OUT/report")
     p.add_argument("--resume", action="store_true",
@@ -95,8 +97,13 @@ def main(args) -> int:
           f"× {args.trials} trials = {len(trials)} trials → {args.out}"
           + ("" if args.trials >= 50 else "  (the study used 50 trials; --trials 50)"))
     start = time.perf_counter()
-    out = run_sweep(config, workers=args.workers, scheduler=args.scheduler,
-                    resume=args.resume, progress=not args.no_progress, out=args.out)
+    try:
+        out = run_sweep(config, workers=args.workers, scheduler=args.scheduler,
+                        resume=args.resume, progress=not args.no_progress, out=args.out)
+    except KeyboardInterrupt:
+        print(f"\nfinished trials are kept in {args.out}; continue with: commsim reproduce "
+              f"--trials {args.trials} --out {args.out} --resume", file=sys.stderr)
+        raise
     elapsed = time.perf_counter() - start
     results = load_results(out)
     analysis = analyse(results, compare=True)
