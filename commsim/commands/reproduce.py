@@ -101,8 +101,9 @@ def main(args) -> int:
         out = run_sweep(config, workers=args.workers, scheduler=args.scheduler,
                         resume=args.resume, progress=not args.no_progress, out=args.out)
     except KeyboardInterrupt:
-        print(f"\nfinished trials are kept in {args.out}; continue with: commsim reproduce "
-              f"--trials {args.trials} --out {args.out} --resume", file=sys.stderr)
+        design = f" --design {args.design}" if args.design else ""
+        print(f"\nfinished trials are kept in {args.out}; continue with: commsim reproduce"
+              f"{design} --trials {args.trials} --out {args.out} --resume", file=sys.stderr)
         raise
     elapsed = time.perf_counter() - start
     results = load_results(out)
