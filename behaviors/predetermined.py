@@ -136,9 +136,10 @@ class LaneSupervisor:
     """
 
     def __init__(self, lanes: list[Lane], n: int, window_px: float, lateral_px: float,
-                 progress_px: float, fix_budget: bool = False):
+                 progress_px: float, fix_budget: bool = False, keep_flag: bool = False):
         self.lanes = lanes
         self.fix_budget = fix_budget
+        self.keep_flag = keep_flag
         self.window = window_px
         self.lateral = lateral_px
         self.progress = progress_px
@@ -191,6 +192,8 @@ class LaneSupervisor:
     def _advance(self, k: int, lane: Lane, tick: int) -> None:
         self.wp[k] += 1
         self.armed[k] = False  # re-armed once re-aligned and driving straight
+        if self.mode[k] == FLAGGED and not self.keep_flag:
+            self.mode[k] = NORMAL  # a new leg starts with a fresh encounter check
         if self.wp[k] == len(lane.waypoints):
             self.done[k] = True
             self.done_tick[k] = tick
@@ -348,6 +351,7 @@ class Predetermined(Approach):
         "original_lost_link": False,  # True: a robot that loses the hub keeps its wheels
         "lost_link_own_messages": False,  # True: only messages to the robot itself count
         "fix_budget_check": False,  # True: the 300-tick budget ends a circulation always
+        "flag_survives_waypoints": False,  # True: a stale encounter flag outlives its leg
     }
 
     # ------------------------------------------------------------------ construction
@@ -387,7 +391,8 @@ class Predetermined(Approach):
         lanes = plan_lanes(n, sim.field.width, sim.field.height, unit)
         window = WINDOW_UNITS * sim.field.half_h / 2.0 * unit
         self.uav = LaneSupervisor(lanes, n, window, RESUME_LATERAL * resume,
-                                  RESUME_PROGRESS * resume, self.opts["fix_budget_check"])
+                                  RESUME_PROGRESS * resume, self.opts["fix_budget_check"],
+                                  self.opts["flag_survives_waypoints"])
         rules = RandomWalkRules(n, sim.rngs["behaviour"])
         self.robots = LaneFollower(n, rules, self.opts["original_lost_link"])
         self.north_ending = any(lane.ends_north for lane in lanes)
@@ -454,31 +459,32 @@ class Predetermined(Approach):
             return False
         r = self.sim.world.robots
         failed, fallback = r.failed, self.robots.fallback
-        south = -self.sim.field.half_h
-        ys = r.pos[:, 1].tolist()
-        complete = True
-        for k in range(len(ys)):
-            if failed[k] or fallback[k]:
+        if self.north_ending:
+            candidates = range(len(failed))
+        else:  # only a robot south of the field can finish now
+            candidates = np.flatnonzero(r.pos[:, 1] < -self.sim.field.half_h).tolist()
+        for k in candidates:
+            if not (self.finished_lane[k] or failed[k] or fallback[k]) \
+                    and self._lane_complete(k, step):
+                self.finished_lane[k] = True
+                self.finish_tick[k] = step
+        waiting = False
+        for k, done in enumerate(self.finished_lane):
+            if done or failed[k]:
                 continue
-            if not self.finished_lane[k]:
-                if self._lane_complete(k, ys[k] < south, step):
-                    self.finished_lane[k] = True
-                    self.finish_tick[k] = step
-                else:
-                    complete = False
-        if not complete:
-            return False
-        if any(fb and not failed[k] for k, fb in enumerate(fallback)):
-            return self.sim.recorder.stagnant_for() >= STAGNATION_TICKS
-        return True
+            if not fallback[k]:
+                return False
+            waiting = True
+        return not waiting or self.sim.recorder.stagnant_for() >= STAGNATION_TICKS
 
-    def _lane_complete(self, k: int, south_of_field: bool, step: int) -> bool:
+    def _lane_complete(self, k: int, step: int) -> bool:
         lane = self.uav.lane_of[k]
         if lane is None or not self.robots.driven[k]:
             return False
         if lane.ends_north:
             return self.uav.done[k]
-        return south_of_field and step >= TERMINATION_MIN_TICK and self.uav.on_last_leg(k)
+        south = self.sim.world.robots.pos[k, 1] < -self.sim.field.half_h
+        return south and step >= TERMINATION_MIN_TICK and self.uav.on_last_leg(k)
 
     # ----------------------------------------------------------- topology and results
     def topology_graph(self):

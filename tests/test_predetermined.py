@@ -210,16 +210,11 @@ def test_termination_counts_only_non_failed_robots():
     assert r["failures"] == 2
 
 
-def fail_hub(sim):
-    """What the engine does for a UAV failure: stop it, silence it, tell the approach."""
-    sim.world.uavs.failed[0] = True
-    sim.network.kill(HUB)
-    sim.approach.on_uav_failure(HUB)
+HUB_FAILS_AT_400 = {"uav": [{"step": 400, "role": "hub"}]}
 
 
 def test_hub_failure_reverts_robots_to_random_walk():
-    sim = Simulation(scenario(seed=4, max_ticks=2500))
-    sim.at_step(400, lambda: fail_hub(sim), "hub failure")
+    sim = Simulation(scenario(seed=4, max_ticks=2500, faults=HUB_FAILS_AT_400))
     assert sim.approach.uav_for_role("hub") == HUB
     res = sim.run()
     r = res.summary
@@ -234,9 +229,17 @@ def test_hub_failure_reverts_robots_to_random_walk():
     assert not sim.approach.topology_graph().has_edge(HUB, "r0")
 
 
+def test_hub_blackout_also_loses_the_robots():
+    sim = Simulation(scenario(seed=4, max_ticks=600,
+                              faults={"blackouts": [{"start": 300, "end": 310, "node": HUB}]}))
+    sim.run()
+    assert sim.approach.robots.fallback == [True] * 8
+    assert sim.approach.uav_for_role("hub") == HUB  # alive, but its robots have gone
+
+
 def test_original_lost_link_keeps_last_wheels():
-    sim = Simulation(scenario(seed=4, max_ticks=800, options={"original_lost_link": True}))
-    sim.at_step(400, lambda: fail_hub(sim), "hub failure")
+    sim = Simulation(scenario(seed=4, max_ticks=800, faults=HUB_FAILS_AT_400,
+                              options={"original_lost_link": True}))
     before = {}
     sim.at_step(410, lambda: before.update(w=sim.world.robots.wheels.copy()), "snapshot")
     sim.run()
@@ -282,7 +285,7 @@ def test_cli_run_json():
 def test_calibration_few_seeds():
     """Study: alpha 100, rho -2.93 (SD 0.22), T 3391.6 (SD 81.84), 8 robots, 100 obstacles."""
     seeds = range(1, 5)
-    rows = [Simulation(scenario(seed=s, options={"fix_budget_check": True})).run().summary
+    rows = [Simulation(scenario(seed=s)).run().summary
             for s in seeds]
     n = len(rows)
     t = np.array([r["T"] for r in rows], float)
