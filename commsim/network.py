@@ -543,8 +543,14 @@ class Network:
         hist = {str(lat): n for lat, n in sorted(self._latency_hist.items())}
         return {"nodes": nodes, "kinds": kinds, "latency_histogram": hist}
 
-    def check_accounting(self) -> None:
+    def check_accounting(self, detail: bool = True) -> None:
         """Check that sent = delivered + dropped + in flight, in total, per node and per kind.
+
+        Parameters
+        ----------
+        detail : bool, optional
+            Also check every node and kind (O(messages in flight + keys)); the total
+            alone costs O(queues + due ticks).
 
         Raises
         ------
@@ -555,9 +561,11 @@ class Network:
         if self.sent != total:
             raise AccountingError(f"total: sent {self.sent} != delivered + dropped + "
                                   f"in flight {total} at tick {self.tick}")
-        detail = self.counters_detail()
+        if not detail:
+            return
+        breakdown = self.counters_detail()
         for scope in ("nodes", "kinds"):
-            for key, r in detail[scope].items():
+            for key, r in breakdown[scope].items():
                 rest = r["delivered"] + sum(r["dropped"].values()) + r["in_flight"]
                 if r["sent"] != rest:
                     raise AccountingError(f"{scope} {key}: sent {r['sent']} != delivered + "

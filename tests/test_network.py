@@ -234,6 +234,19 @@ def test_byte_capacity_limits_throughput_and_oversize_waits():
         assert arrivals == {"big": 4, "small": small_arrives}
 
 
+@FAST
+@given(st.integers(4, 64), st.lists(st.integers(1, 150), min_size=1, max_size=6),
+       st.integers(5, 40))
+def test_byte_capacity_long_run_throughput_is_the_capacity(cap, sizes, ticks):
+    net = make_net(capacity_bytes=cap, queue_limit=10**6)
+    got = 0
+    for t in range(1, ticks + 2):  # always backlogged: 2 x cap + max size offered per tick
+        offered = [("u0", "r0", "k", None, sz) for sz in sizes * (2 * cap // sum(sizes) + 2)]
+        got += sum(m.size for m in tick(net, t, offered if t <= ticks else []).get("r0", []))
+    # bytes transmitted in ticks 1..T are read in ticks 2..T+1
+    assert cap * ticks - max(sizes) < got <= cap * ticks
+
+
 def test_link_capacity_lets_other_links_pass():
     net = make_net(link_capacity_msgs=1)
     sends = [("u0", "r0", "k", i) for i in range(3)] + [("u0", "r1", "k", 9)]
@@ -320,11 +333,12 @@ def test_check_accounting_detects_imbalance():
     net.check_accounting()
     net._queues["u0"].pop()  # lose a message without counting it
     with pytest.raises(AccountingError, match="total"):
-        net.check_accounting()
+        net.check_accounting(detail=False)
     net = make_net()
     tick(net, 1, [("u0", "r0", "a")])
     net._sent["u0", "a"] -= 1
     net._sent["u1", "a"] += 1  # right total, wrong node
+    net.check_accounting(detail=False)
     with pytest.raises(AccountingError, match="nodes u"):
         net.check_accounting()
 
