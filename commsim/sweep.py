@@ -476,7 +476,11 @@ def _pool_round(jobs, plugins, workers: int, tick: float):
 
 
 def _dask_client(scheduler, workers: int | None):
-    """(client, things to close) for an address, ``"local"`` or a Client object."""
+    """(client, things to close) for an address, ``"local"`` or a Client object.
+
+    Connecting happens before anything is written: an unreachable scheduler is a
+    ConfigError naming ``scheduler``.
+    """
     import logging
 
     from distributed import Client, LocalCluster
@@ -489,7 +493,13 @@ def _dask_client(scheduler, workers: int | None):
                                silence_logs=logging.ERROR)
         client = Client(cluster)
         return client, [client, cluster]
-    client = Client(scheduler)
+    if not isinstance(scheduler, str) or not scheduler:
+        raise ConfigError("scheduler", f"must be an address, 'local' or a Client "
+                                       f"(got {scheduler!r})")
+    try:
+        client = Client(scheduler)
+    except (OSError, ValueError, TypeError) as exc:
+        raise ConfigError("scheduler", f"cannot connect to {scheduler}: {exc}") from None
     return client, [client]
 
 
@@ -617,8 +627,10 @@ def run_sweep(config: SweepConfig | str | Path, workers: int | None = None, sche
     trials = expand(config)
     store = ResultStore(config.out)
     manifest = _open_store(store, config, trials, resume)
-    store.lock()
+    workers = workers or os.cpu_count() or 1
+    client, closers = _dask_client(scheduler, workers) if scheduler is not None else (None, [])
     try:
+        store.lock()
         store.write_manifest(manifest)
         done = store.completed(retry_failed=retry_failed)
         todo = [t for t in trials if t.trial_id not in done]
@@ -627,12 +639,14 @@ def run_sweep(config: SweepConfig | str | Path, workers: int | None = None, sche
                   f"in {store.root}, running {len(todo)}", file=sys.stderr)
         run = {"started": _now(), "workers": workers, "scheduler": _describe(scheduler),
                "resumed": bool(resume), "skipped": len(trials) - len(todo)}
-        counts = _execute(todo, config, store, workers, scheduler, progress, chunk_trials,
+        counts = _execute(todo, config, store, workers, client, progress, chunk_trials,
                           flush_seconds)
         store.consolidate()
         _finish_manifest(store, manifest, run, counts, len(trials))
     finally:
         store.unlock()
+        for c in closers:
+            c.close()
     return store.root
 
 
@@ -646,18 +660,15 @@ def _reorder(todo: list[Trial]) -> list[Trial]:
     return sorted(todo, key=lambda t: t.replicate)
 
 
-def _execute(todo, config, store, workers, scheduler, progress, chunk_trials,
+def _execute(todo, config, store, workers, client, progress, chunk_trials,
              flush_seconds) -> dict[str, int]:
     counts = {"ok": 0, "failed": 0}
     if not todo:
         return counts
     plugins = tuple(config.plugins)
-    workers = workers or os.cpu_count() or 1
     tick = max(0.05, min(flush_seconds, 1.0))
-    closers: list = []
     jobs = _reorder(todo)
-    if scheduler is not None:
-        client, closers = _dask_client(scheduler, workers)
+    if client is not None:
         outcomes = _dask(jobs, plugins, client, tick)
     elif workers == 1:
         outcomes = _serial(jobs, plugins)
@@ -678,8 +689,6 @@ def _execute(todo, config, store, workers, scheduler, progress, chunk_trials,
     finally:
         writer.flush()  # finished trials survive an interrupt
         outcomes.close()
-        for c in closers:
-            c.close()
     return counts
 
 
