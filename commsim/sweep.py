@@ -315,6 +315,13 @@ def _check_base(config: SweepConfig) -> None:
         raise ConfigError(f"base.{exc.field}", exc.message) from None
 
 
+def normalized(config: SweepConfig) -> SweepConfig:
+    """The config with its top-level fields checked and its keys in canonical form
+    (nested tables in ``base``, dotted keys in ``axes`` and ``conditions``), as
+    :meth:`SweepConfig.from_dict` makes them; for configs built in Python."""
+    return SweepConfig.from_dict(config.to_dict())
+
+
 def expand(config: SweepConfig) -> list[Trial]:
     """Every trial of the sweep, condition by condition, replicate by replicate.
 
@@ -325,6 +332,7 @@ def expand(config: SweepConfig) -> list[Trial]:
     ConfigError
         Naming the offending key, for any invalid condition.
     """
+    config = normalized(config)
     import_plugins(config.plugins)
     _check_base(config)
     keys = condition_keys(config)
@@ -347,7 +355,7 @@ def expand(config: SweepConfig) -> list[Trial]:
         for rep in range(config.replicates):
             seed = trial_seed(config.seed, explicit, rep)
             resolved["seed"] = seed
-            trials.append(Trial(f"{cid}-{rep:03d}", cid, rep, condition,
+            trials.append(Trial(f"{cid}-{rep:03d}", cid, rep, dict(condition),
                                 Scenario.from_dict(resolved)))
     return trials
 
@@ -624,6 +632,7 @@ def run_sweep(config: SweepConfig | str | Path, workers: int | None = None, sche
         config = SweepConfig.from_dict(load_toml(config))
     if out is not None:
         config = dataclasses.replace(config, out=str(out))
+    config = normalized(config)
     trials = expand(config)
     store = ResultStore(config.out)
     manifest = _open_store(store, config, trials, resume)

@@ -50,6 +50,19 @@ def test_expand_is_stable_and_seeds_do_not_depend_on_order(tmp_path):
     assert a[0].condition == {"robots": 4}
 
 
+def test_configs_built_in_python_are_normalised(tmp_path):
+    nested = SweepConfig(name="n", base={"faults.ground": 1, "max_ticks": 50},
+                         axes={"faults": {"ground": [0, 2]}}, conditions=[], replicates=1,
+                         out=str(tmp_path))
+    dotted = SweepConfig(name="n", base={"faults": {"ground": 1}, "max_ticks": 50},
+                         axes={"faults.ground": [0, 2]}, conditions=[], replicates=1,
+                         out=str(tmp_path))
+    assert [t.trial_id for t in expand(nested)] == [t.trial_id for t in expand(dotted)]
+    assert [t.scenario.faults.ground for t in expand(nested)] == [0, 2]
+    with pytest.raises(ConfigError, match="replicates"):
+        expand(SweepConfig(name="n", base={}, axes={}, conditions=[], replicates=0, out="x"))
+
+
 def test_trial_seed_comes_from_sweep_seed_condition_and_replicate():
     base = trial_seed(0, {"robots": 4}, 0)
     assert base == trial_seed(0, {"robots": 4}, 0)
