@@ -203,6 +203,9 @@ class HybridFormation(Approach):
             sightings[self.unodes[a]] = {nodes[k]: (xs[q], ys[q], rel[q])
                                          for q, k in enumerate(ks)}
         self.sons.sense(tick, sightings)
+        # what each UAV moved since its last frame: its last command, applied this tick
+        self.sons.moved = {self.unodes[a]: (u.vel[a, 0] * DT, u.vel[a, 1] * DT)
+                           for a in range(self.m)}
 
     def _uav(self, a: int, tick: int) -> None:
         node = self.unodes[a]

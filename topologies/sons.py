@@ -64,6 +64,8 @@ cannot invite it back in as a cycle (new)."""
 RECRUIT_BACKOFF = 10
 """Ticks a UAV does not recruit a robot that denied it naming the UAV's own brain (new,
 a traffic saving: such a robot is already in the tree; 0 recruits every tick)."""
+ASK_EVERY = 10
+"""Ticks between a parent's requests for a spare robot from its child UAVs (new)."""
 BRAIN_REFRESH = 25
 """Ticks between repeats of an unchanged "brain" message (new: it is sent on change, and
 repeated so that a lost one is made good on a lossy network)."""
@@ -85,6 +87,10 @@ class Child:
     """UAV children: unfilled robot slots (own body frame), from the last report."""
     handoff: str | None = None
     """Robot children: the child UAV this robot has been assigned to ("assign")."""
+    spare: int = 0
+    """UAV children: robots it holds without a slot, from the last report."""
+    point: tuple[float, float] | None = None
+    """Robot children handed up to the parent: where to drive it (own body frame)."""
     told: tuple | None = None
     """UAV children: the (brain, heirs) last sent in "brain" (sent again on change)."""
 
@@ -111,6 +117,8 @@ class UavNode:
     lost_brain: str = ""
     """The brain an orphan lost (for the election record)."""
     slot_memo: tuple | None = None
+    asked: int = -(1 << 30)
+    """Tick this UAV last asked a child UAV for a spare robot."""
     kin: dict[str, int] = field(default_factory=dict)
     """Robot -> tick of its last deny naming this UAV's own brain."""
     origin: tuple[float, float] = (0.0, 0.0)
@@ -150,6 +158,10 @@ class SoNS:
         The target structure; every UAV carries it and uses it while it is a brain.
     recruit_backoff : int
         Ticks a robot of the UAV's own tree is not recruited again after its deny.
+    pose_from : {"all", "first"}
+        A child UAV's pose from every robot both see (averaged) or from the first only.
+    pose_alignment : {"aligned", "current"}
+        Pair the child's report with this UAV's frame of the same tick, or of this tick.
 
     Examples
     --------
@@ -164,8 +176,13 @@ class SoNS:
     """
 
     def __init__(self, network, uavs: list[str], robots: list[str], gene: Branch,
-                 recruit_backoff: int = RECRUIT_BACKOFF):
+                 recruit_backoff: int = RECRUIT_BACKOFF, pose_from: str = "first",
+                 pose_alignment: str = "aligned"):
         self.net = network
+        self.pose_from = pose_from
+        self.pose_alignment = pose_alignment
+        self.moved: dict[str, tuple[float, float]] = {}
+        """UAV -> its body-frame displacement over the last tick (set by the controller)."""
         self.recruit_backoff = recruit_backoff
         self.gene = gene
         self.uav = {u: UavNode(u, k, gene) for k, u in enumerate(uavs)}
@@ -173,6 +190,7 @@ class SoNS:
         self.rank = {u: k for k, u in enumerate(uavs)}
         self.dead: set[str] = set()
         self.seen: dict[str, dict[str, Sighting]] = {u: {} for u in uavs}
+        self.prev_seen: dict[str, dict[str, Sighting]] = {u: {} for u in uavs}
         self.brain_changes: list[tuple[int, str, str]] = []
         """(tick, old brain, new brain) for every election after a brain loss."""
         self.tick = 0
@@ -262,8 +280,8 @@ class SoNS:
     def sense(self, tick: int, sightings: dict[str, dict[str, Sighting]]) -> None:
         """Camera step for every UAV (before any controller runs this tick)."""
         self.tick = tick
-        for u in self.uav:
-            self.seen[u] = {} if u in self.dead else sightings.get(u, {})
+        self.prev_seen = self.seen
+        self.seen = {u: {} if u in self.dead else sightings.get(u, {}) for u in self.uav}
 
     def _send(self, a: str, b: str, kind: str, payload=None) -> None:
         if a not in self.dead:
@@ -307,6 +325,9 @@ class SoNS:
             elif k == "lost_dismiss":
                 if m.sender == st.parent:
                     self._become_root(u, may_rejoin=False)
+            elif k == "assign":
+                if m.sender == st.parent:
+                    self._hand_up(u, m.payload)
         if st.parent is not None and not heard:
             st.silence += 1
             if st.silence >= LOST_TICKS:
@@ -322,12 +343,16 @@ class SoNS:
         self._rebalance(u)
         self._recruit(u)
         if st.parent is not None:
-            self._send(u, st.parent, "reportForDuty", (self.seen[u], self._need(u)))
+            self._send(u, st.parent, "reportForDuty", self._report(u))
         info = (st.brain, self._heirs(u))
         for c, ch in st.children.items():
             if ch.kind == UAV and (ch.told != info or self.tick % BRAIN_REFRESH == 0):
                 ch.told = info
                 self._send(u, c, "brain", info)
+
+    def _report(self, u: str) -> tuple:
+        """reportForDuty payload: sightings, unfilled robot slots, spare robots."""
+        return self.seen[u], self._need(u), self._spare(u)
 
     def _heirs(self, u: str) -> tuple[str, ...]:
         st = self.uav[u]
@@ -423,7 +448,7 @@ class SoNS:
                 continue
             if self._may_join(u, brain):
                 st.pending = parent
-                self._send(u, parent, "reportForDuty", (self.seen[u], self._need(u)))
+                self._send(u, parent, "reportForDuty", self._report(u))
                 return
 
     def _accept_uav_parent(self, u: str, recruits) -> None:
@@ -442,7 +467,7 @@ class SoNS:
     def _answer_reports(self, u: str, reports) -> None:
         st = self.uav[u]
         free = self._free_uav_branches(u)
-        for v, (sightings, _need) in reports.items():
+        for v, (sightings, *_info) in reports.items():
             if v in st.children or v == st.parent or free <= 0:
                 continue
             if self._relative_pose(u, sightings) is not None:
@@ -456,16 +481,41 @@ class SoNS:
         return n_branches - n_kids
 
     def _relative_pose(self, u: str, sightings: dict[str, Sighting]):
-        """Pose of a reporting UAV in ``u``'s frame from the first robot both see."""
-        mine = self.seen[u]
-        for r in sorted(sightings, key=lambda r: int(r[1:])):
-            if r in mine:
-                px, py, pyaw = mine[r]
-                cx, cy, cyaw = sightings[r]
-                phi = pyaw - cyaw
-                c, s = math.cos(phi), math.sin(phi)
-                return px - (c * cx - s * cy), py - (s * cx + c * cy), phi
-        return None
+        """Pose (x, y, yaw) of a reporting UAV in ``u``'s frame from the robots both see.
+
+        Each common robot gives one estimate (its tag seen by both); the relative yaw is
+        their circular mean and the position the mean of the per-robot positions. None
+        when no robot is seen by both. The report holds the child's sightings of the
+        previous tick: with ``pose_alignment="aligned"`` they are paired with this UAV's
+        own sightings of that same tick and shifted by its own displacement since
+        (``moved``); ``"current"`` pairs them with this tick's frame.
+        """
+        aligned = self.pose_alignment == "aligned"
+        mine = self.prev_seen[u] if aligned else self.seen[u]
+        common = [r for r in sightings if r in mine]
+        if not common:
+            return None
+        if self.pose_from == "first":
+            common = [min(common, key=lambda r: int(r[1:]))]
+        sc = ss = 0.0
+        for r in common:
+            d = mine[r][2] - sightings[r][2]
+            sc += math.cos(d)
+            ss += math.sin(d)
+        phi = math.atan2(ss, sc)
+        c, s = math.cos(phi), math.sin(phi)
+        x = y = 0.0
+        for r in common:
+            px, py, _ = mine[r]
+            cx, cy, _ = sightings[r]
+            x += px - (c * cx - s * cy)
+            y += py - (s * cx + c * cy)
+        n = len(common)
+        x, y = x / n, y / n
+        if aligned:  # the child where it was, seen from where this UAV is now
+            mx, my = self.moved.get(u, (0.0, 0.0))
+            x, y = x - mx, y - my
+        return x, y, phi
 
     def _track_children(self, u: str, reports) -> None:
         st = self.uav[u]
@@ -485,7 +535,7 @@ class SoNS:
                 if pose is None:
                     ch.lost += 1
                 else:
-                    ch.lost, ch.pose, ch.need = 0, pose, rep[1]
+                    ch.lost, ch.pose, ch.need, ch.spare = 0, pose, rep[1], rep[2]
             if ch.lost >= LOST_TICKS:
                 gone.append(c)
         for c in gone:
@@ -531,6 +581,8 @@ class SoNS:
         if ch.key is not None:
             slot = self.slots(u).get(ch.key)
             return slot[1] if slot else None
+        if ch.handoff is not None and ch.handoff == st.parent:
+            return ch.point
         if ch.handoff is not None and ch.handoff in st.children:
             to = st.children[ch.handoff]
             if to.need:
@@ -583,13 +635,50 @@ class SoNS:
         free = [t for k, (kd, t) in self.slots(u).items() if kd == ROBOT and k not in st.holder]
         return free[spare:] if spare < len(free) else []
 
+    def _spare(self, u: str) -> int:
+        """Robots ``u`` holds without a slot or a hand-off."""
+        return sum(1 for ch in self.uav[u].children.values()
+                   if ch.kind == ROBOT and ch.key is None and ch.handoff is None)
+
+    def _hand_up(self, u: str, point: tuple[float, float]) -> None:
+        """The parent asked for a spare robot for its slot at ``point`` (own frame)."""
+        st = self.uav[u]
+        free = [c for c, ch in st.children.items()
+                if ch.kind == ROBOT and ch.key is None and ch.handoff is None]
+        if not free or st.parent is None:
+            return
+        best = min(free, key=lambda c: (st.children[c].pose[0] - point[0]) ** 2
+                   + (st.children[c].pose[1] - point[1]) ** 2)
+        st.children[best].handoff, st.children[best].point = st.parent, point
+        self._send(u, best, "assign", st.parent)
+
+    def _ask_spares(self, u: str) -> None:
+        """Ask a child UAV with a spare robot for one, for an own unfilled slot."""
+        st = self.uav[u]
+        if self.tick - st.asked < ASK_EVERY:
+            return
+        need = self._need(u)
+        if not need:
+            return
+        tx, ty = need[0]
+        for v, ch in st.children.items():
+            if ch.kind == UAV and ch.spare > 0:
+                x, y, phi = ch.pose
+                c, s = math.cos(phi), math.sin(phi)
+                dx, dy = tx - x, ty - y
+                self._send(u, v, "assign", (c * dx + s * dy, -s * dx + c * dy))
+                st.asked = self.tick
+                st.kin.clear()  # recruit again at once: the spare is on its way
+                return
+
     def _rebalance(self, u: str) -> None:
         st = self.uav[u]
         spare = [c for c, ch in st.children.items() if ch.kind == ROBOT and ch.key is None]
         for c in spare:
             h = st.children[c].handoff
-            if h is not None and h not in st.children:
+            if h is not None and h not in st.children and h != st.parent:
                 st.children[c].handoff = None
+        self._ask_spares(u)
         busy = {st.children[c].handoff for c in spare}
         for v, ch in st.children.items():
             if ch.kind != UAV or not ch.need or v in busy:
