@@ -5,12 +5,24 @@ class ConfigError(ValueError):
     """Invalid user input: a scenario field, a layout file or a sweep key.
 
     The CLI turns it into one line ``commsim: error: FIELD: MESSAGE`` and exit status 2.
+    It pickles and re-raises cleanly (process pools, Dask and simpy rebuild exceptions
+    from ``args``).
+
+    Examples
+    --------
+    >>> import pickle
+    >>> e = pickle.loads(pickle.dumps(ConfigError("robots", "must be >= 1")))
+    >>> e.field, str(e)
+    ('robots', 'robots: must be >= 1')
     """
 
     def __init__(self, field: str, message: str):
-        super().__init__(f"{field}: {message}")
+        super().__init__(field, message)
         self.field = field
         self.message = message
+
+    def __str__(self) -> str:
+        return f"{self.field}: {self.message}"
 
 
 class LayoutError(ConfigError):

@@ -270,6 +270,12 @@ class Scenario:
         _require(isinstance(self.options, dict), "options", "must be a table")
         self.faults.validate(self.robots)
         self.network.validate()
+        # network changes stack in step order: each must leave a valid network
+        net = self.network
+        changes = sorted(enumerate(self.faults.network_changes), key=lambda kc: kc[1].step)
+        for k, change in changes:
+            net = dataclasses.replace(net, **change.set)
+            net.validate(f"faults.network_changes[{k}].set")
 
     # ----------------------------------------------------------------- (de)serialisation
     def to_dict(self) -> dict[str, Any]:
