@@ -122,11 +122,14 @@ class CentralizedFormation(Approach):
         self.rw = RandomWalkRules(n, rng)
         # hub state
         self.hub_alive = True
-        self.slot_of = np.full(n, -1, dtype=np.int64)
-        self.unseen = np.zeros(n, dtype=np.int64)
-        self.last_px = np.zeros((n, 2))
-        self.last_rel = np.zeros(n)
-        self.recruited_at = np.full(n, -10 ** 9, dtype=np.int64)
+        # plain lists: at the study's sizes a loop beats a dozen small array calls
+        self.slot_of = [-1] * n
+        """Slot index of each robot as the hub's child, -1 if not a child."""
+        self.unseen = [0] * n
+        self.last_px = [(0.0, 0.0)] * n
+        self.last_rel = [0.0] * n
+        self.recruited_at = [-10 ** 9] * n
+        self.slot_by = self.slots_px.tolist()
         self.drive_ticks = 0
         self.planned_end: int | None = None
         # robot state
@@ -145,12 +148,14 @@ class CentralizedFormation(Approach):
         self._robots(tick)
         self.rw.tick()
 
-    def _seen(self) -> tuple[np.ndarray, np.ndarray]:
+    def _seen(self) -> tuple[list[int], list[tuple[float, float]]]:
         """Robots the camera detects now and their body-frame pixel offsets."""
         u, r = self.sim.world.uavs, self.sim.world.robots
         seen, bx, by, _ = self.detector(u.pos, u.yaw, u.z, r.pos, r.yaw)
         idx = np.flatnonzero(seen[0])
-        return idx, np.column_stack([bx[0, idx], by[0, idx]]) / self.mpp
+        mpp = self.mpp
+        return idx.tolist(), list(zip((bx[0, idx] / mpp).tolist(), (by[0, idx] / mpp).tolist(),
+                                      strict=True))
 
     def _hub(self, tick: int) -> None:
         net = self.sim.network
@@ -163,75 +168,76 @@ class CentralizedFormation(Approach):
             elif m.kind == "lost_bye":
                 self.slot_of[k] = -1
         seen, px = self._seen()
-        rel = self.sim.world.robots.yaw[seen] - u.yaw[0]
+        yaw, uyaw = self.sim.world.robots.yaw.tolist(), float(u.yaw[0])
+        for k, p in zip(seen, px, strict=True):
+            self.last_px[k] = p
+            self.last_rel[k] = yaw[k] - uyaw
         if acks:
-            self._assign(acks, seen, px)
-        self._track(tick, seen, px, rel)
+            self._assign(acks)
+        self._track(tick, seen)
         vx, vy = self.sweep.sense(HIGH_CAMERA, u.pos[0, 0], u.pos[0, 1], u.z[0], u.yaw[0],
                                   self.leds, tick)
         u.vel[0, 0], u.vel[0, 1], u.vel[0, 2] = vx, vy, 0.0
         self.last_cmd = (vx, vy)
         self._drive(seen, px)
 
-    def _assign(self, acks: list[int], seen: np.ndarray, px: np.ndarray) -> None:
+    def _assign(self, acks: list[int]) -> None:
         """Slots for new children: branch order, each the nearest new child (reference 5.3.2)."""
-        taken = set(self.slot_of[self.slot_of >= 0].tolist())
-        free = [s for s in range(self.n) if s not in taken]
-        pos = {k: self.last_px[k] for k in acks}
-        where = dict(zip(seen.tolist(), range(len(seen)), strict=True))
-        for k in acks:
-            if k in where:
-                pos[k] = px[where[k]]
+        taken = set(self.slot_of)
         left = list(acks)
-        for s in free:
+        for s in range(self.n):
             if not left:
                 break
-            target = np.array([0.0, self.slots_px[s]])
-            d2 = [float(((pos[k] - target) ** 2).sum()) for k in left]
-            k = left.pop(int(np.argmin(d2)))
+            if s in taken:
+                continue
+            target = self.slot_by[s]
+            d2 = [self.last_px[k][0] ** 2 + (self.last_px[k][1] - target) ** 2 for k in left]
+            k = left.pop(d2.index(min(d2)))
             self.slot_of[k] = s
             self.unseen[k] = 0
 
-    def _track(self, tick: int, seen: np.ndarray, px: np.ndarray, rel: np.ndarray) -> None:
-        """Update sightings, dismiss children unseen for 3 ticks, recruit the others."""
-        net = self.sim.network
-        is_seen = np.zeros(self.n, dtype=bool)
-        is_seen[seen] = True
-        self.last_px[seen] = px
-        self.last_rel[seen] = rel
-        children = self.slot_of >= 0
-        self.unseen[children & is_seen] = 0
-        self.unseen[children & ~is_seen] += 1
-        for k in np.flatnonzero(children & (self.unseen >= LOST_TICKS)).tolist():
-            self.slot_of[k] = -1
-            net.send(HUB, self.nodes[k], "lost_dismiss")
-        for k in seen.tolist():
-            if self.slot_of[k] < 0 and tick - self.recruited_at[k] >= RECRUIT_RETRY:
+    def _track(self, tick: int, seen: list[int]) -> None:
+        """Dismiss children unseen for 3 ticks, recruit the seen robots that are not."""
+        net, slot_of, unseen = self.sim.network, self.slot_of, self.unseen
+        is_seen = set(seen)
+        for k in range(self.n):
+            if slot_of[k] < 0:
+                continue
+            if k in is_seen:
+                unseen[k] = 0
+                continue
+            unseen[k] += 1
+            if unseen[k] >= LOST_TICKS:
+                slot_of[k] = -1
+                net.send(HUB, self.nodes[k], "lost_dismiss")
+        for k in seen:
+            if slot_of[k] < 0 and tick - self.recruited_at[k] >= RECRUIT_RETRY:
                 self.recruited_at[k] = tick
                 net.send(HUB, self.nodes[k], "recruit")
 
-    def _drive(self, seen: np.ndarray, px: np.ndarray) -> None:
+    def _drive(self, seen: list[int], px: list[tuple[float, float]]) -> None:
         """One drive per child, nudges, traffic rule and "normal" during the shift."""
-        net, sweep, nodes = self.sim.network, self.sweep, self.nodes
-        children = np.flatnonzero(self.slot_of >= 0)
-        if len(children) == 0:
+        net, sweep, nodes, slot_of = self.sim.network, self.sweep, self.nodes, self.slot_of
+        children = [k for k in range(self.n) if slot_of[k] >= 0]
+        if not children:
             return
-        slots = np.column_stack([np.zeros(len(children)), self.slots_px[self.slot_of[children]]])
-        orders = self.driver.drive(children, self.last_px[children], self.last_rel[children],
-                                   slots, sweep.direction, nudges=not sweep.shifting)
+        slots = [(0.0, self.slot_by[slot_of[k]]) for k in children]
+        orders = self.driver.drive(children, [self.last_px[k] for k in children],
+                                   [self.last_rel[k] for k in children], slots,
+                                   sweep.direction, nudges=not sweep.shifting)
         self.drive_ticks += 1
         send = net.send
-        for k, (x, y), nudge in zip(children.tolist(), orders.vectors.tolist(),
-                                    orders.nudge.tolist(), strict=True):
+        for k, (x, y), nudge in zip(children, orders.vectors.tolist(), orders.nudge.tolist(),
+                                    strict=True):
             send(HUB, nodes[k], "drive", (x, y))
             if nudge:
                 send(HUB, nodes[k], "adjust_left" if nudge > 0 else "adjust_right")
-        is_child = self.slot_of[seen] >= 0
+        is_child = [slot_of[k] >= 0 for k in seen]
         for a, b in self.driver.traffic(seen, px, is_child, sweep.direction):
             send(HUB, nodes[a], "avoid")
             send(HUB, nodes[b], "avoid2")
         if sweep.shifting:
-            for k in seen.tolist():
+            for k in seen:
                 send(HUB, nodes[k], "normal")
 
     def _robots(self, tick: int) -> None:
@@ -313,13 +319,13 @@ class CentralizedFormation(Approach):
         self.fallback_ticks += sum(1 for k in range(self.n) if fallen[k] and not failed[k])
         if not self.hub_alive:
             return
-        slot_of, parent = self.slot_of.tolist(), self.parent
+        slot_of, parent = self.slot_of, self.parent
         connected = [k for k in range(self.n)
                      if slot_of[k] >= 0 and parent[k] is not None and not failed[k]]
         if connected:
             u = sim.world.uavs
             c, s = math.cos(u.yaw[0]), math.sin(u.yaw[0])
-            by = self.slots_px[self.slot_of[connected]] * self.mpp
+            by = self.slots_px[[slot_of[k] for k in connected]] * self.mpp
             sx, sy = u.pos[0, 0] - s * by, u.pos[0, 1] + c * by
             self.slot_errors.append(np.hypot(r.pos[connected, 0] - sx, r.pos[connected, 1] - sy))
 

@@ -522,6 +522,11 @@ class DriveOrders:
     """(k,) distance to the slot (px)."""
 
 
+def _rows(a):
+    """A sequence as a list (arrays through ``tolist``, lists as they are)."""
+    return a.tolist() if isinstance(a, np.ndarray) else a
+
+
 class SlotDriver:
     """Parent-side controller: drive children to slots given in the parent's body pixels.
 
@@ -553,9 +558,8 @@ class SlotDriver:
         deadband, adjust = self.deadband_px, self.adjust_px
         vecs, nudge, dists = [], [], []
         cos, sin, hypot = math.cos, math.sin, math.hypot
-        for (cx, cy), rel, (sx, sy) in zip(np.asarray(child_px).tolist(),
-                                          np.asarray(child_rel_yaw).tolist(),
-                                          np.asarray(slot_px).tolist(), strict=True):
+        for (cx, cy), rel, (sx, sy) in zip(_rows(child_px), _rows(child_rel_yaw),
+                                          _rows(slot_px), strict=True):
             ex, ey = sx - cx, sy - cy
             dist = hypot(ex, ey)
             dists.append(dist)
@@ -583,10 +587,10 @@ class SlotDriver:
         n = len(robots)
         if n < 2:
             return []
-        ids = np.asarray(robots).tolist()
-        xs = np.asarray(robot_px)[:, 0].tolist()
-        ys = np.asarray(robot_px)[:, 1].tolist()
-        child = np.asarray(is_child).tolist()
+        ids = _rows(robots)
+        xs = [p[0] for p in _rows(robot_px)]
+        ys = [p[1] for p in _rows(robot_px)]
+        child = _rows(is_child)
         order = sorted(range(n), key=xs.__getitem__)
         d2max = self.traffic_px * self.traffic_px
         pairs = []

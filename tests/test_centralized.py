@@ -99,7 +99,7 @@ def test_failed_robots_stay_children_and_keep_their_slots_empty():
     sim = Simulation(scenario(seed=7, max_ticks=800, faults={"ground": 2}))
     s = sim.run().summary
     assert s["failures"] == 2
-    assert (sim.approach.slot_of >= 0).all()
+    assert all(s >= 0 for s in sim.approach.slot_of)
     assert s["fallback_robots"] == 0
 
 
