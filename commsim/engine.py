@@ -165,6 +165,7 @@ class TrialResult:
             "robots": len(sim.world.robots),
             "obstacles": len(sim.layout),
             "failures": len(sim.failed_ground),
+            "uav_failures": len(sim.fault_schedule.uav_failures),
             "alpha": rec.alpha,
             "rho": rec.rho,
             "T": rec.steps,
