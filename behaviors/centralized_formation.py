@@ -138,7 +138,7 @@ class CentralizedFormation(Approach):
         self.fallen = [False] * n
         self.ever_fallen: set[int] = set()
         self.fallback_ticks = 0
-        self.slot_errors: list[np.ndarray] = []
+        self.slot_errors: list[float] = []
 
     # ------------------------------------------------------------------------ control
     def control(self, tick: int) -> None:
@@ -324,10 +324,13 @@ class CentralizedFormation(Approach):
                      if slot_of[k] >= 0 and parent[k] is not None and not failed[k]]
         if connected:
             u = sim.world.uavs
-            c, s = math.cos(u.yaw[0]), math.sin(u.yaw[0])
-            by = self.slots_px[[slot_of[k] for k in connected]] * self.mpp
-            sx, sy = u.pos[0, 0] - s * by, u.pos[0, 1] + c * by
-            self.slot_errors.append(np.hypot(r.pos[connected, 0] - sx, r.pos[connected, 1] - sy))
+            ux, uy, yaw = float(u.pos[0, 0]), float(u.pos[0, 1]), float(u.yaw[0])
+            c, s = math.cos(yaw), math.sin(yaw)
+            pos, mpp, slot_by, hypot = r.pos.tolist(), self.mpp, self.slot_by, math.hypot
+            errs = self.slot_errors
+            for k in connected:
+                by = slot_by[slot_of[k]] * mpp
+                errs.append(hypot(pos[k][0] - (ux - s * by), pos[k][1] - (uy + c * by)))
 
     def finished(self, step: int) -> bool:
         """The brain's last pass is over; after a hub loss, see ``after_hub_loss``."""
@@ -385,7 +388,7 @@ class CentralizedFormation(Approach):
     # ------------------------------------------------------------------------ results
     def extra_results(self) -> dict[str, Any]:
         """Slot-tracking error of connected robots and the random-walk fallback."""
-        errs = np.concatenate(self.slot_errors) if self.slot_errors else np.zeros(0)
+        errs = np.asarray(self.slot_errors, dtype=float)
         return {
             "slot_error_mean": float(errs.mean()) if len(errs) else 0.0,
             "slot_error_p95": float(np.percentile(errs, 95)) if len(errs) else 0.0,

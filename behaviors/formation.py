@@ -149,6 +149,9 @@ SOUTH_EXEMPT_DELAY = 1308
 """The south exception starts after tick 4760 = 1308 ticks after the last (southward) pass
 starts at tick 3452 for 8 robots (reference 5.3.5); generalised as that delay."""
 
+SMALL_N = 64
+"""Below this many robots plain loops are cheaper than array calls (a speed choice)."""
+
 # Slot geometry (reference 5.4, 9)
 CENTRALIZED_SLOTS_PX_8 = (9.0, -9.0, 25.0, -25.0, 42.0, -42.0, 60.0, -60.0)
 """Body-y slot offsets (px) of the 8-robot centralized gene, in branch order (ref. 5.4)."""
@@ -790,6 +793,9 @@ class FormationBoundary:
         """Run ``reflect`` (behaviors.boundary.reflect) with this tick's window."""
         if tick < self.start:
             return 0
+        if len(pos) <= SMALL_N and not any(
+                x > half_w or x < -half_w or y > half_h or y < -half_h for x, y in pos.tolist()):
+            return 0  # nobody is outside: skip the array calls (no draws either way)
         x_max = self.south_exempt_x(tick)
         allowed = None if x_max is None else pos[:, 0] <= x_max
         return reflect(pos, yaw, skip, half_w, half_h, rng, south_allowed=allowed)
