@@ -67,6 +67,10 @@ REFERENCE_FIELD = (4.0, 4.0)
 REFERENCE_BEACONS = 3
 FIXED_POSES = ((-0.5, -1.0, 0.0), (1.0, 0.4, 0.0), (-0.25, 1.0, 0.0))
 """The repository's beacon poses (x, y, yaw) on the 4 x 4 m field (reference 5.2)."""
+UAV_STREAM = "uav"
+"""Random stream of the beacon poses."""
+TURN_STREAM = "beacon_turn"
+"""Random stream of the robots' turn-direction coins."""
 MAX_RESTARTS = 100
 DRAWS_PER_BEACON = 200
 HEX_PACKING = math.pi / (2 * math.sqrt(3))
@@ -192,7 +196,7 @@ class Beacons(Approach):
         if self.opts["fixed_beacons"]:
             return np.array(FIXED_POSES, dtype=np.float64)
         n = self.opts["beacons"] or beacon_count(s.field_width, s.field_height)
-        return random_poses(n, f.half_w, f.half_h, make_rng(s.seed, "uav"))
+        return random_poses(n, f.half_w, f.half_h, make_rng(s.seed, UAV_STREAM))
 
     def place(self):
         """Random-walk start for the robots; beacons at their drawn or fixed poses."""
@@ -223,6 +227,10 @@ class Beacons(Approach):
             self.threshold = derived_threshold(n, s.field_width, s.field_height,
                                                self.opts["threshold_scaling"])
         self.turn_dir = np.zeros(n, dtype=np.int64)
+        # The turn coins have their own stream, so that RW's coins and the reflection draws
+        # are those of random billiards: with every beacon failed at step 0 a trial is
+        # byte-identical to random_walk with the same seed.
+        self.turn_rng = make_rng(sim.scenario.seed, TURN_STREAM)
         self.pixels_per_m = BEACON_CAMERA.focal / BEACON_CAMERA.depth(BEACON_Z)
         self.detector = TagDetector(BEACON_CAMERA, len(self.beacon_ids), n, sim.world.obstacles,
                                     self.opts["corner_occlusion"])
@@ -275,7 +283,7 @@ class Beacons(Approach):
         r = sim.world.robots
         n = len(r)
         if tick == 1:  # every robot's first step: a fair coin for its turn direction
-            self.turn_dir[:] = np.where(sim.rngs["behaviour"].random(n) < 0.5, 1, -1)
+            self.turn_dir[:] = np.where(self.turn_rng.random(n) < 0.5, 1, -1)
         elif tick % self.opts["turn_period"] == 0:
             np.negative(self.turn_dir, out=self.turn_dir)
         prox = r.prox.tolist()

@@ -336,6 +336,31 @@ def test_failed_beacon_is_silent_and_loses_its_role():
 
 
 # ------------------------------------------------------------------- whole trials
+def test_scenario_uav_failures_silence_beacons_by_role_and_id():
+    base = dict(approach="beacons", seed=2, max_ticks=3000)
+    full = run_trial(Scenario(**base)).summary
+    assert full["msgs_sent"] > 0
+    fails = [{"step": 0, "role": "beacon"}, {"step": 0, "role": "beacon"}, {"step": 0, "id": "u2"}]
+    none = run_trial(Scenario(**base, faults={"uav": fails}))
+    assert none.summary["msgs_sent"] == 0
+    # with no beacon left the robots are random billiards, draw for draw
+    rw = run_trial(Scenario(**{**base, "approach": "random_walk"}))
+    assert np.array_equal(none.cell_time, rw.cell_time)
+    assert none.summary["T"] == rw.summary["T"]
+    sim = Simulation(Scenario(**base, faults={"uav": [{"step": 1500, "id": "u0"}]}))
+    sent_by_u0 = []
+    send = sim.network.send
+
+    def traced(sender, *args, **kw):
+        if sender == "u0":
+            sent_by_u0.append(sim.step)
+        return send(sender, *args, **kw)
+
+    sim.network.send = traced
+    sim.run()
+    assert sent_by_u0 and max(sent_by_u0) <= 1500
+
+
 def test_determinism_same_seed_same_results():
     a = run_trial(Scenario(approach="beacons", seed=11, max_ticks=1500))
     b = run_trial(Scenario(approach="beacons", seed=11, max_ticks=1500))
