@@ -280,8 +280,16 @@ def detect_all(camera: Camera, upos: np.ndarray, uyaw: np.ndarray, uz: np.ndarra
     >>> seen.tolist()
     [[True, False]]
     """
-    det = TagDetector(camera, len(uyaw), len(yaw), obstacles, corners)
-    seen, bx, by, _ = det(upos, uyaw, uz, pos, yaw, live)
+    m, n = len(uyaw), len(yaw)
+    seen = np.zeros((m, n), dtype=np.bool_)
+    bx, by = np.zeros((m, n)), np.zeros((m, n))
+    if m and n:
+        ob = _NO_OBSTACLES if obstacles is None else obstacles.args()
+        depth = np.subtract(uz, camera.mount + TAG_Z, dtype=np.float64)
+        ulive = np.ones(m, dtype=np.bool_) if live is None else np.asarray(live, dtype=np.bool_)
+        _detect_all(float(camera.focal), float(camera.near), float(camera.far), _f64(upos),
+                    _f64(uyaw), depth, ulive, _f64(pos), _f64(yaw), bool(corners), *ob, HALF,
+                    seen, bx, by, np.zeros(m, dtype=np.int64))
     return seen, bx, by
 
 
@@ -310,10 +318,7 @@ class TagDetector:
         self.by = np.zeros((n_uavs, n_robots))
         self.counts = np.zeros(n_uavs, dtype=np.int64)
         self._all_live = np.ones(n_uavs, dtype=np.bool_)
-        if obstacles is None:
-            self._ob = (_NO_F, _NO_F, _NO_F, _NO_F, 0.0, 0.0, 0, 0, 1.0, _NO_START, _NO_I)
-        else:
-            self._ob = obstacles.args()
+        self._ob = _NO_OBSTACLES if obstacles is None else obstacles.args()
         self._cam = (float(camera.focal), float(camera.near), float(camera.far))
         self._offset = camera.mount + TAG_Z
 
@@ -323,7 +328,7 @@ class TagDetector:
         if self.seen.size:
             depth = np.subtract(uz, self._offset, dtype=np.float64)
             _detect_all(*self._cam, _f64(upos), _f64(uyaw), depth,
-                        self._all_live if live is None else live.astype(np.bool_, copy=False),
+                        self._all_live if live is None else np.asarray(live, dtype=np.bool_),
                         _f64(pos), _f64(yaw), self.corners, *self._ob, HALF, self.seen,
                         self.bx, self.by, self.counts)
         else:
@@ -342,3 +347,4 @@ def _f64(a: np.ndarray) -> np.ndarray:
 _NO_F = np.zeros(0)
 _NO_I = np.zeros(0, dtype=np.int64)
 _NO_START = np.zeros(1, dtype=np.int64)
+_NO_OBSTACLES = (_NO_F, _NO_F, _NO_F, _NO_F, 0.0, 0.0, 0, 0, 1.0, _NO_START, _NO_I)
