@@ -7,8 +7,9 @@ A robot's 2 cm AprilTag (centre 0.021 m above the floor) is detected iff
 2. all four tag corners are inside the frustum: |body x| <= depth x 320 / f and
    |body y| <= depth x 240 / f, with the depth within the camera's range;
 3. no obstacle box occludes the line from the tag centre to the camera (obstacles are
-   4 cm tall; robots, at 2 cm, cannot occlude). The original tests the four corners;
-   testing the centre is the documented simplification.
+   4 cm tall; robots, at 2 cm, cannot occlude). The original tests the lines to the four
+   corners, as :func:`detect_all` and :class:`TagDetector` do by default (one compiled
+   call for every UAV and robot); :func:`detect` tests the centre only, a simplification.
 
 Pixel coordinates are the body-frame offsets scaled by f / depth (image-centred,
 code-x along body +x, code-y along body +y).
