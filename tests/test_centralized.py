@@ -140,3 +140,28 @@ def test_cheap_calibration():
     assert all(r["T"] == 4101 for r in runs)
     assert statistics.mean(r["alpha"] for r in runs) >= 99.8 - 3 * se
     assert abs(statistics.mean(rho) - TARGET_RHO) <= RHO_BAND + 3 * se
+
+
+def test_original_without_fallback_stops_robots_after_hub_loss():
+    sim = Simulation(scenario(seed=5, max_ticks=700, options={"fallback_random_walk": False},
+                              faults={"uav": [{"step": 600, "role": "hub"}]}))
+    s = sim.run().summary
+    assert s["fallback_robots"] == 0
+    assert (sim.world.robots.wheels == 0).all()
+    assert not any(sim.approach.topology_graph().edges())
+
+
+def test_lost_robots_rejoin_under_message_loss():
+    sim = Simulation(scenario(seed=8, max_ticks=600, network={"loss": 0.3}))
+    rejoined = []
+
+    def watch(s):
+        app = s.approach
+        rejoined.extend(k for k in app.ever_fallen
+                        if app.parent[k] is not None and app.slot_of[k] >= 0)
+
+    sim.observers.append(watch)
+    s = sim.run().summary
+    assert s["fallback_robots"] > 0
+    assert set(rejoined) == sim.approach.ever_fallen  # every fallen robot was re-recruited
+    assert sim.network.sent_by_kind["lost_bye"] > 0
