@@ -109,6 +109,7 @@ class HybridFormation(Approach):
         "generated_gene": False,  # True: the derived line gene even for 8 robots on 4 m
         "fixed_end": True,  # 8 robots, original gene: stop at T = 4101 (reference 7.5)
         "recruit_backoff": RECRUIT_BACKOFF,  # 0: recruit every seen non-child every tick
+        "wheel_spinup": 0.0,  # rad/s per tick a wheel may change (0: instant, the engine's)
     }
 
     # ------------------------------------------------------------------ construction
@@ -154,12 +155,16 @@ class HybridFormation(Approach):
         self.mpp = BEACON_CAMERA.metres_per_pixel(UAV_Z)
         self.leds = led_lines(sim.field)
         self.driver = SlotDriver(traffic_px=TRAFFIC_PX_HYBRID)
+        self.traffic_d2 = (TRAFFIC_PX_HYBRID * self.mpp) ** 2
+        self.close_pair = False
         self.sweeps = [self.sweep0] + [self._new_sweep() for _ in range(self.m - 1)]
         self.boundary = FormationBoundary(self.sweep0, self.lanes, self.width)
         rng = sim.rngs["behaviour"]
         self.rules = FormationRules(self.n, rng)
         self.rw = RandomWalkRules(self.n, rng)
         self.connected = [False] * self.n
+        self.applied = np.zeros((self.n, 2))
+        self._step = np.zeros((self.n, 2))
         # per-UAV motion state
         self.direction = [1] * self.m
         self.last_vec = [(0.0, 0.0)] * self.m
@@ -194,6 +199,8 @@ class HybridFormation(Approach):
         u, r = w.uavs, w.robots
         seen, bx, by = detect_all(BEACON_CAMERA, u.pos, u.yaw, u.z, r.pos, r.yaw,
                                   w.obstacles, live=~u.failed)
+        d = r.pos[:, None, :] - r.pos[None, :, :]
+        self.close_pair = bool(((d * d).sum(axis=2) < self.traffic_d2).sum() > self.n)
         sightings = {}
         nodes = self.rnodes
         for a in range(self.m):
@@ -319,8 +326,7 @@ class HybridFormation(Approach):
         sweep = self.sweeps[a]
         shifting = is_brain and sweep.shifting
         if robots:
-            orders = self.driver.drive(np.array(robots), np.array(px), np.array(rel),
-                                       np.array(slot), direction, nudges=not shifting)
+            orders = self.driver.drive(robots, px, rel, slot, direction, nudges=not shifting)
             for c, (x, y), nudge in zip(robots, orders.vectors.tolist(), orders.nudge.tolist(),
                                         strict=True):
                 send(node, c, "drive", (x, y))
@@ -355,12 +361,10 @@ class HybridFormation(Approach):
         seen = self.sons.seen[node]
         if len(seen) < 2:
             return
+        if not self.close_pair:
+            return  # no two robots close enough anywhere: the rule has nothing to say
         names = list(seen)
         pts = [seen[c] for c in names]
-        near2 = (self.driver.traffic_px * self.mpp) ** 2
-        if not any((p[0] - q[0]) ** 2 + (p[1] - q[1]) ** 2 < near2
-                   for i, p in enumerate(pts) for q in pts[i + 1:]):
-            return  # no pair close enough: the rule has nothing to say (speed)
         st = self.sons.uav[node]
         mpp = self.mpp
         px = np.array([(p[0] / mpp, p[1] / mpp) for p in pts])
@@ -392,6 +396,22 @@ class HybridFormation(Approach):
                 self.connected[k] = True
                 self.rules.reset(k)
             wheels[k] = self.rules.command(k, tick, prox[k], parse_orders(msgs, parent))
+        if self.opts["wheel_spinup"] > 0:
+            self._spin_up(wheels, failed)
+
+    def _spin_up(self, wheels: np.ndarray, failed: np.ndarray) -> None:
+        """Wheels reach a new command at ``wheel_spinup`` rad/s per tick (experimental).
+
+        The original's wheel joints are velocity motors with ``max_impulse = 0.005``
+        (reference 4.1) and need a few ticks to reach a command; the engine's wheels
+        reach it within the tick. This option models the spin-up in the approach.
+        """
+        a = self.opts["wheel_spinup"]
+        applied = self.applied
+        np.clip(wheels - applied, -a, a, out=self._step)
+        applied += self._step
+        applied[failed] = 0.0
+        wheels[:] = applied
 
     # ---------------------------------------------------------------- loop functions
     def post_step(self, tick: int) -> None:

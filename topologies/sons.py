@@ -117,6 +117,8 @@ class UavNode:
     lost_brain: str = ""
     """The brain an orphan lost (for the election record)."""
     slot_memo: tuple | None = None
+    rev: int = 0
+    """Bumped whenever ``holder`` changes (keys the slot memo)."""
     asked: int = -(1 << 30)
     """Tick this UAV last asked a child UAV for a spare robot."""
     kin: dict[str, int] = field(default_factory=dict)
@@ -376,6 +378,7 @@ class SoNS:
             return
         st.gene = gene
         st.holder.clear()
+        st.rev += 1
         for ch in st.children.values():
             ch.key = None
 
@@ -383,6 +386,7 @@ class SoNS:
         ch = st.children.pop(c, None)
         if ch is not None and ch.key is not None and st.holder.get(ch.key) == c:
             del st.holder[ch.key]
+            st.rev += 1
 
     def _become_root(self, u: str, may_rejoin: bool) -> None:
         st = self.uav[u]
@@ -553,10 +557,10 @@ class SoNS:
     def slots(self, u: str) -> dict[tuple, tuple[str, tuple[float, float]]]:
         """Slot key -> (kind, body-frame target) of UAV ``u`` now, origin included."""
         st = self.uav[u]
-        filled_uav = frozenset(k for k in st.holder if k[0] == "U")
         m = st.slot_memo
-        if m is not None and m[0] is st.gene and m[1] == filled_uav and m[2] == st.origin:
+        if m is not None and m[0] is st.gene and m[1] == st.rev and m[2] == st.origin:
             return m[3]
+        filled_uav = {k for k in st.holder if k[0] == "U"}
         ox, oy = st.origin
         out = {}
         for j, b in enumerate(st.gene.children):
@@ -569,7 +573,7 @@ class SoNS:
                         tx, ty = b.offset[0] + x, b.offset[1] + y
                         if abs(ty) <= ADOPT_REACH:
                             out[("A", j, i)] = (ROBOT, (ox + tx, oy + ty))
-        st.slot_memo = (st.gene, filled_uav, st.origin, out)
+        st.slot_memo = (st.gene, st.rev, st.origin, out)
         return out
 
     def target_of(self, u: str, c: str) -> tuple[float, float] | None:
@@ -598,6 +602,7 @@ class SoNS:
         slots = self.slots(u)
         for key in [k for k in st.holder if k not in slots or st.holder[k] not in st.children]:
             c = st.holder.pop(key)
+            st.rev += 1
             if c in st.children:
                 st.children[c].key = None
         for kind in (UAV, ROBOT):
@@ -614,12 +619,14 @@ class SoNS:
                 if k in st.holder or st.children[c].key is not None:
                     continue
                 st.holder[k] = c
+                st.rev += 1
                 st.children[c].key = k
                 if kind == UAV:
                     self._send(u, c, "branch", st.gene.children[k[1]])
         # a filled UAV branch takes its adopted robot slots back: those robots become spare
         for key in [k for k in st.holder if k[0] == "A" and ("U", k[1]) in st.holder]:
             st.children[st.holder.pop(key)].key = None
+            st.rev += 1
         uav_kids = [c for c, ch in st.children.items() if ch.kind == UAV and ch.key is None]
         if uav_kids and not [k for k, (kd, _) in slots.items() if kd == UAV
                              and k not in st.holder]:
@@ -640,6 +647,13 @@ class SoNS:
         return sum(1 for ch in self.uav[u].children.values()
                    if ch.kind == ROBOT and ch.key is None and ch.handoff is None)
 
+    @staticmethod
+    def _in_frame(ch: Child, point: tuple[float, float]) -> tuple[float, float]:
+        """A point given in child ``ch``'s body frame, in its parent's body frame."""
+        x, y, phi = ch.pose
+        c, s = math.cos(phi), math.sin(phi)
+        return x + c * point[0] - s * point[1], y + s * point[0] + c * point[1]
+
     def _hand_up(self, u: str, point: tuple[float, float]) -> None:
         """The parent asked for a spare robot for its slot at ``point`` (own frame)."""
         st = self.uav[u]
@@ -657,10 +671,11 @@ class SoNS:
         st = self.uav[u]
         if self.tick - st.asked < ASK_EVERY:
             return
-        need = self._need(u)
+        need = self._need(u) or [self._in_frame(ch, ch.need[0]) for ch in st.children.values()
+                                 if ch.kind == UAV and ch.need]
         if not need:
             return
-        tx, ty = need[0]
+        tx, ty = need[0]  # an own unfilled slot, else where a needy child UAV wants one
         for v, ch in st.children.items():
             if ch.kind == UAV and ch.spare > 0:
                 x, y, phi = ch.pose
