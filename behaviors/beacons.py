@@ -54,7 +54,8 @@ TURN_LEFT = (-4.5, 7.0)
 TURN_RIGHT = (7.0, -4.5)
 """Beacon escape turn for turn_dir = -1 (CW)."""
 THRESHOLD_SHARE = 0.25
-"""A beacon drives its robots when it sees more than this share of all robots."""
+"""A beacon drives its robots when it sees more than this share of the robots (all N on
+the study's field; see :func:`derived_threshold` for other fields)."""
 THRESHOLD_SCALINGS = ("density", "global")
 DRIVE = "drive"
 DRIVE_SIZE = 16
