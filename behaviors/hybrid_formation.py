@@ -203,12 +203,12 @@ class HybridFormation(Approach):
         self.close_pair = bool(((d * d).sum(axis=2) < self.traffic_d2).sum() > self.n)
         sightings = {}
         nodes = self.rnodes
-        for a in range(self.m):
-            ks = np.flatnonzero(seen[a]).tolist()
-            rel = (r.yaw[ks] - u.yaw[a]).tolist()
-            xs, ys = bx[a, ks].tolist(), by[a, ks].tolist()
-            sightings[self.unodes[a]] = {nodes[k]: (xs[q], ys[q], rel[q])
-                                         for q, k in enumerate(ks)}
+        rel = (r.yaw[None, :] - u.yaw[:, None]).tolist()
+        xs, ys, flags = bx.tolist(), by.tolist(), seen.tolist()
+        for a, node in enumerate(self.unodes):
+            xa, ya, ra = xs[a], ys[a], rel[a]
+            sightings[node] = {nodes[k]: (xa[k], ya[k], ra[k])
+                               for k, f in enumerate(flags[a]) if f}
         self.sons.sense(tick, sightings)
         # what each UAV moved since its last frame: its last command, applied this tick
         self.sons.moved = {self.unodes[a]: (u.vel[a, 0] * DT, u.vel[a, 1] * DT)

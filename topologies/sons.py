@@ -118,6 +118,8 @@ class UavNode:
     """The brain an orphan lost (for the election record)."""
     slot_memo: tuple | None = None
     rev: int = 0
+    settled: dict | None = None
+    """The slot table under which every child last had a slot (skip re-assigning)."""
     """Bumped whenever ``holder`` changes (keys the slot memo)."""
     asked: int = -(1 << 30)
     """Tick this UAV last asked a child UAV for a spare robot."""
@@ -600,6 +602,13 @@ class SoNS:
     def _assign_slots(self, u: str) -> None:
         st = self.uav[u]
         slots = self.slots(u)
+        if slots is st.settled and all(ch.key is not None for ch in st.children.values()):
+            return  # nothing changed since every child got its slot (speed)
+        self._fill_slots(u, st, slots)
+        if all(ch.key is not None for ch in st.children.values()):
+            st.settled = self.slots(u)
+
+    def _fill_slots(self, u: str, st: UavNode, slots: dict) -> None:
         for key in [k for k in st.holder if k not in slots or st.holder[k] not in st.children]:
             c = st.holder.pop(key)
             st.rev += 1
