@@ -6,6 +6,8 @@ import numpy as np
 import pandas as pd
 import pyarrow as pa
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from commsim.errors import ConfigError
 from commsim.store import (
@@ -177,3 +179,30 @@ def test_lock_refuses_a_live_holder_and_takes_over_a_dead_one(tmp_path):
     a.lock()
     assert (tmp_path / "r" / "lock").read_text().split()[1] != "999999999"
     assert a.existing_manifest() is None  # a lock alone is not results
+
+
+@settings(max_examples=15, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(st.lists(st.lists(st.tuples(st.integers(0, 5), st.booleans()), min_size=1, max_size=4),
+                min_size=1, max_size=5),
+       st.integers(0, 5))
+def test_any_sequence_of_chunks_gives_one_row_per_trial(tmp_path_factory, chunks, cut):
+    """Whatever was written twice, failed then retried, or consolidated midway, every
+    trial has exactly one row, its ok row if it has one, and series only when ok."""
+    store = ResultStore(tmp_path_factory.mktemp("prop") / "res")
+    store.write_manifest({"name": "p", "condition_keys": [], "conditions": []})
+    ever_ok = set()
+    for k, chunk in enumerate(chunks):
+        store.write_part([record(f"c1-{i:03d}", rep=i, status="ok" if ok else "failed")
+                          for i, ok in chunk])
+        ever_ok |= {f"c1-{i:03d}" for i, ok in chunk if ok}
+        if k == cut:
+            store.consolidate()
+    df = load_summaries(store.root)
+    written = {f"c1-{i:03d}" for chunk in chunks for i, _ in chunk}
+    assert df["trial_id"].is_unique and set(df["trial_id"]) == written
+    assert set(df.loc[df["status"] == "ok", "trial_id"]) == ever_ok
+    alpha = load_alpha(store.root, conditions=False)
+    assert set(alpha["trial_id"]) == ever_ok
+    assert not alpha.duplicated(["trial_id", "step"]).any()
+    assert set(load_cell_time(store.root)) == ever_ok
