@@ -170,29 +170,40 @@ def _part_files(root: Path) -> list[Path]:
     return sorted((root / PARTS).glob("*.parquet"))
 
 
+def _retrying(read):
+    """Run ``read`` again if a part vanished under it (a sweep consolidating meanwhile)."""
+    def wrapper(*args):
+        for attempt in range(3):
+            try:
+                return read(*args)
+            except FileNotFoundError:
+                if attempt == 2:
+                    raise
+                time.sleep(0.2)
+    wrapper.__doc__ = read.__doc__
+    return wrapper
+
+
+# Parts are read before the consolidated file: consolidation replaces the file before it
+# deletes the parts, so a reader racing it sees every trial at least once.
+@_retrying
 def _all_sources(root: Path) -> dict[str, list[pa.Table]]:
     """Every kind's tables: the consolidated file first, then the parts in write order."""
-    out: dict[str, list[pa.Table]] = {kind: [] for kind in TABLES}
+    parts = [_read_part(p) for p in _part_files(root)]
+    out: dict[str, list[pa.Table]] = {}
     for kind in TABLES:
         path = root / f"{kind}.parquet"
-        if path.is_file():
-            out[kind].append(pq.read_table(path))
-    for part in _part_files(root):
-        table = _read_part(part)
-        for kind in TABLES:
-            out[kind].append(_part_view(table, kind))
+        out[kind] = [pq.read_table(path)] if path.is_file() else []
+        out[kind] += [_part_view(t, kind) for t in parts]
     return out
 
 
+@_retrying
 def _sources(root: Path, kind: str) -> list[pa.Table]:
     """Tables of one kind: the consolidated file first, then the parts in write order."""
-    out = []
+    parts = [_part_view(_read_part(p, kind), kind) for p in _part_files(root)]
     path = root / f"{kind}.parquet"
-    if path.is_file():
-        out.append(pq.read_table(path))
-    for part in _part_files(root):
-        out.append(_part_view(_read_part(part, kind), kind))
-    return out
+    return ([pq.read_table(path)] if path.is_file() else []) + parts
 
 
 def _read_manifest(root: Path) -> dict:
