@@ -50,6 +50,9 @@ VEHICLE50 = 5
 VEHICLE50_OFFSET = 0.05
 REFERENCE_ROBOTS = 8
 RAY_LENGTH = 0.05
+OCCLUSION_TESTS = ("corners", "centre", "none")
+"""How obstacle boxes hide tags: the original tests the four tag corners (5.0); the
+default tests the centre, commsim's camera simplification (docs: trapped robots)."""
 
 # ------------------------------------------------------ UAV control loop (reference 5.5.3)
 RECRUIT_TICK = 1
@@ -352,6 +355,7 @@ class Predetermined(Approach):
         "lost_link_own_messages": False,  # True: only messages to the robot itself count
         "fix_budget_check": False,  # True: the 300-tick budget ends a circulation always
         "flag_survives_waypoints": False,  # True: a stale encounter flag outlives its leg
+        "tag_occlusion": "centre",  # "corners" (the original's test), "centre" or "none"
     }
 
     # ------------------------------------------------------------------ construction
@@ -385,6 +389,13 @@ class Predetermined(Approach):
         for node in self.nodes:
             sim.radio_ranges[node] = ROBOT_RANGE
         self.camera = PREDETERMINED_CAMERA
+        occlusion = self.opts["tag_occlusion"]
+        if occlusion not in OCCLUSION_TESTS:
+            raise ConfigError("options.tag_occlusion", f"must be one of "
+                                                       f"{', '.join(OCCLUSION_TESTS)} "
+                                                       f"(got {occlusion!r})")
+        self.occluders = None if occlusion == "none" else sim.world.obstacles
+        self.corner_test = occlusion == "corners"
         self.scale = self.camera.focal / self.camera.depth(UAV_Z)  # px per m at the tags
         unit = self.scale / UNITS_PER_M if self.opts["fix_pixel_scale"] else 1.0
         resume = UNITS_PER_M * unit if self.opts["fix_resume_thresholds"] else 1.0
@@ -425,7 +436,7 @@ class Predetermined(Approach):
     def _uav_step(self, tick: int) -> None:
         u, r, net = self.sim.world.uavs, self.sim.world.robots, self.sim.network
         seen, bx, by = detect_all(self.camera, u.pos, u.yaw, u.z, r.pos, r.yaw,
-                                  self.sim.world.obstacles, live=~u.failed)
+                                  self.occluders, live=~u.failed, corners=self.corner_test)
         robots = np.flatnonzero(seen[0]).tolist()
         px = (bx[0] * self.scale).tolist()
         py = (by[0] * self.scale).tolist()

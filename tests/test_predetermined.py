@@ -264,11 +264,28 @@ def test_scaling_to_4_and_16_robots_without_obstacles():
     assert r16["T"] < 1600 < 2900 < r4["T"] < 9000
 
 
-def test_too_many_robots_is_a_config_error():
+def test_too_many_robots_and_bad_options_are_config_errors():
     from commsim.errors import ConfigError
 
     with pytest.raises(ConfigError, match="robots"):
         Simulation(scenario(robots=17, max_ticks=1))
+    with pytest.raises(ConfigError, match="options.tag_occlusion"):
+        Simulation(scenario(max_ticks=1, options={"tag_occlusion": "edges"}))
+    with pytest.raises(ConfigError, match="options.fix_pixel_scale"):
+        Simulation(scenario(max_ticks=1, options={"fix_pixel_scale": "yes"}))
+
+
+def test_fixes_change_the_plan():
+    base = Simulation(scenario(max_ticks=1))
+    fixed = Simulation(scenario(max_ticks=1, options={"fix_pixel_scale": True,
+                                                      "fix_resume_thresholds": True,
+                                                      "tag_occlusion": "corners"}))
+    wp0 = base.approach.uav.lanes[0].waypoints
+    wp1 = fixed.approach.uav.lanes[0].waypoints
+    assert wp1[0, 1] * PX_TO_M == pytest.approx(1.97)  # 197 cm at the true scale
+    assert wp0[0, 1] * PX_TO_M == pytest.approx(1.9395, abs=1e-4)
+    assert base.approach.uav.lateral == 0.25
+    assert fixed.approach.uav.lateral == pytest.approx(0.25 / PX_TO_M)  # 0.25 m in px
 
 
 def test_cli_run_json():
