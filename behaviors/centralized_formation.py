@@ -17,13 +17,14 @@ loop function would have stopped it (option ``after_hub_loss``).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Any
 
 import numpy as np
 
 from commsim.approach import Approach
-from commsim.camera import HIGH_CAMERA, TagDetector
+from commsim.camera import HIGH_CAMERA, IMAGE_HALF_U, TagDetector
 from commsim.kinematics import DT
 from commsim.registry import register
 from commsim.world import UAVs
@@ -33,6 +34,7 @@ from .boundary import reflect
 from .formation import (
     CENTRALIZED_SLOTS_PX_8,
     FRONT_WINDOW_CENTRALIZED,
+    LED_Z,
     LOST_TICKS,
     REAR_WINDOW_CENTRALIZED,
     TRAFFIC_PX_CENTRALIZED,
@@ -41,6 +43,7 @@ from .formation import (
     FormationRules,
     SlotDriver,
     brain_start,
+    formation_width,
     led_lines,
     line_abreast_px,
     parse_orders,
@@ -54,6 +57,8 @@ from .rules import RandomWalkRules
 HUB = "u0"
 UAV_Z = 3.0
 """Body altitude of the centralized UAV (reference 5.4)."""
+REFERENCE_FIELD = 4.0
+"""Field size the 3 m altitude was chosen for (reference 2.1)."""
 UAV_YAW = math.pi / 2
 """Yaw 90 deg: body +x points north, body +y west (reference 5.3.1, 5.4)."""
 RADIO_RANGE = 10_000.0
@@ -66,6 +71,16 @@ MIN_ROBOT = 0.10
 RECRUIT_RETRY = 3
 """Ticks before an unanswered recruit is sent again (a robustness choice; no reference)."""
 STOP = (0.0, 0.0)
+
+
+def border_window(window: tuple[float, float], z: float) -> tuple[float, float]:
+    """A border window (image u) rescaled to the same ground distances at altitude ``z``.
+
+    The original did this from the hybrid to the centralized camera (reference 5.4); the
+    pixel deadbands and thresholds it left unchanged, so they are unchanged here too.
+    """
+    ratio = (UAV_Z - HIGH_CAMERA.mount - LED_Z) / (z - HIGH_CAMERA.mount - LED_Z)
+    return tuple(IMAGE_HALF_U + (u - IMAGE_HALF_U) * ratio for u in window)
 
 
 @register
@@ -81,6 +96,7 @@ class CentralizedFormation(Approach):
         "original_slots": True,  # the gene's pixel table for 8 robots on the 4 m field
         "occlusion": True,  # obstacles can hide tags from the camera (reference 5.0)
         "after_hub_loss": "fixed",  # "fixed": end at the planned step; "stagnation": k3
+        "scale_altitude": True,  # lines wider than 4 m: raise the UAV to keep them in view
     }
 
     # ------------------------------------------------------------------ construction
@@ -88,15 +104,27 @@ class CentralizedFormation(Approach):
         """Robots south of the first lane, the UAV at (1.0, -2.08) for 8 robots."""
         sim = self.sim
         n = sim.scenario.robots
-        self.sweep, self.lanes, self.width = sweep_for(
-            n, sim.field, FRONT_WINDOW_CENTRALIZED, REAR_WINDOW_CENTRALIZED)
+        self.uav_z = self._altitude(formation_width(n, sim.field.width))
+        lift = self.uav_z / UAV_Z
+        self.camera = HIGH_CAMERA if lift == 1.0 else dataclasses.replace(
+            HIGH_CAMERA, far=HIGH_CAMERA.far * lift)
+        front, rear = (border_window(w, self.uav_z)
+                       for w in (FRONT_WINDOW_CENTRALIZED, REAR_WINDOW_CENTRALIZED))
+        self.sweep, self.lanes, self.width = sweep_for(n, sim.field, front, rear)
         box = start_box(sim.field, self.lanes[0], self.width, START_BAND)
         robots = scatter(n, sim.rngs["placement"], box, sim.layout.xy, MIN_OBSTACLE,
                          MIN_ROBOT, centre_disc=False)
         ux, uy = brain_start(sim.field, self.lanes)
         uavs = UAVs(pos=np.array([[ux, uy]]), yaw=np.array([UAV_YAW]),
-                    z=np.array([UAV_Z]), ids=[HUB])
+                    z=np.array([self.uav_z]), ids=[HUB])
         return robots, uavs
+
+    def _altitude(self, width: float) -> float:
+        """3 m, raised in proportion when the formation is wider than the 4 m field's
+        (option ``scale_altitude``), so the hub still sees the whole line."""
+        if not self.opts["scale_altitude"]:
+            return UAV_Z
+        return UAV_Z * max(1.0, width / REFERENCE_FIELD)
 
     def setup(self) -> None:
         """Star, radio ranges, slots and the per-robot state."""
@@ -108,13 +136,13 @@ class CentralizedFormation(Approach):
         sim.network.link = self.star.has_link
         for node in [HUB, *self.nodes]:
             sim.radio_ranges[node] = RADIO_RANGE
-        self.mpp = HIGH_CAMERA.metres_per_pixel(UAV_Z)
+        self.mpp = self.camera.metres_per_pixel(self.uav_z)
         table = CENTRALIZED_SLOTS_PX_8 if self.opts["original_slots"] else None
         self.slots_px = line_abreast_px(n, sim.field.width, self.mpp, table)
         self.leds = led_lines(sim.field)
         self.driver = SlotDriver(traffic_px=TRAFFIC_PX_CENTRALIZED)
         obstacles = sim.world.obstacles if self.opts["occlusion"] else None
-        self.detector = TagDetector(HIGH_CAMERA, 1, n, obstacles, corners=True)
+        self.detector = TagDetector(self.camera, 1, n, obstacles, corners=True)
         self.last_cmd = (0.0, 0.0)
         self.boundary = FormationBoundary(self.sweep, self.lanes, self.width)
         rng = sim.rngs["behaviour"]
@@ -175,7 +203,7 @@ class CentralizedFormation(Approach):
         if acks:
             self._assign(acks)
         self._track(tick, seen)
-        vx, vy = self.sweep.sense(HIGH_CAMERA, u.pos[0, 0], u.pos[0, 1], u.z[0], u.yaw[0],
+        vx, vy = self.sweep.sense(self.camera, u.pos[0, 0], u.pos[0, 1], u.z[0], u.yaw[0],
                                   self.leds, tick)
         u.vel[0, 0], u.vel[0, 1], u.vel[0, 2] = vx, vy, 0.0
         self.last_cmd = (vx, vy)
@@ -369,7 +397,7 @@ class CentralizedFormation(Approach):
             tick += 1
             x += (c * vx - s * vy) * DT
             y += (s * vx + c * vy) * DT
-            vx, vy = sweep.sense(HIGH_CAMERA, x, y, z, yaw, self.leds, tick)
+            vx, vy = sweep.sense(self.camera, x, y, z, yaw, self.leds, tick)
         return tick - self.warmup_ticks
 
     def topology_graph(self):

@@ -165,3 +165,11 @@ def test_lost_robots_rejoin_under_message_loss():
     assert s["fallback_robots"] > 0
     assert set(rejoined) == sim.approach.ever_fallen  # every fallen robot was re-recruited
     assert sim.network.sent_by_kind["lost_bye"] > 0
+
+
+def test_wide_line_on_a_large_field_raises_the_uav():
+    sim = Simulation(scenario(seed=1, robots=32, obstacles=0, field_width=8.0,
+                              field_height=8.0))
+    assert sim.world.uavs.z[0] == pytest.approx(6.0)  # an 8 m line: twice the 4 m field's
+    s = sim.run().summary
+    assert s["alpha"] == 100.0 and s["fallback_robots"] == 0
