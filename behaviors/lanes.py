@@ -53,12 +53,20 @@ class Lane:
     anchor : tuple of float
         The point the greedy assignment measures robots against, (x_k, x_k + lane width)
         in pixels: a quirk of the original's code (5.5.2).
+    points, directions : tuple
+        ``waypoints`` and ``north`` as plain Python numbers, for the per-tick loop.
     """
 
     columns: tuple[int, ...]
     waypoints: np.ndarray
     north: np.ndarray
     anchor: tuple[float, float]
+    points: tuple[tuple[float, float], ...] = ()
+    directions: tuple[int, ...] = ()
+
+    def __post_init__(self):
+        object.__setattr__(self, "points", tuple(map(tuple, self.waypoints.tolist())))
+        object.__setattr__(self, "directions", tuple(self.north.tolist()))
 
     @property
     def ends_north(self) -> bool:

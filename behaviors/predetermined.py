@@ -167,14 +167,14 @@ class LaneSupervisor:
     def on_last_leg(self, k: int) -> bool:
         """Whether robot ``k`` is heading for (or has reached) its last waypoint."""
         lane = self.lane_of[k]
-        return lane is not None and (self.done[k] or self.wp[k] == len(lane.waypoints) - 1)
+        return lane is not None and (self.done[k] or self.wp[k] == len(lane.points) - 1)
 
     def command(self, k: int, x: float, y: float, heading: float, tick: int):
         """(kind, payload) for robot ``k`` at (x, y) px with image-frame heading (deg)."""
         lane = self.lane_of[k]
         if lane is None or self.done[k]:
             return "setspeed", STOP
-        tx, ty = lane.waypoints[self.wp[k]]
+        tx, ty = lane.points[self.wp[k]]
         if math.hypot(tx - x, ty - y) < REACH_PX:
             self._advance(k, lane, tick)
             return "setspeed", STOP
@@ -197,7 +197,7 @@ class LaneSupervisor:
         self.armed[k] = False  # re-armed once re-aligned and driving straight
         if self.mode[k] == FLAGGED and not self.keep_flag:
             self.mode[k] = NORMAL  # a new leg starts with a fresh encounter check
-        if self.wp[k] == len(lane.waypoints):
+        if self.wp[k] == len(lane.points):
             self.done[k] = True
             self.done_tick[k] = tick
 
@@ -214,7 +214,7 @@ class LaneSupervisor:
             self.stats["budget_missed"] += 1
         if abs(delta) <= ALIGN_DEG and not (self.fix_budget and spent):
             return "setspeed", CRUISE  # no stop test: a budget reaching 0 here is missed
-        progress = (y - self.y0[k]) * lane.north[self.wp[k]]
+        progress = (y - self.y0[k]) * lane.directions[self.wp[k]]
         back_on_line = abs(x - self.x0[k]) < self.lateral and progress > self.progress
         if back_on_line or spent:
             self.mode[k] = ESCAPE
@@ -473,7 +473,8 @@ class Predetermined(Approach):
         if self.north_ending:
             candidates = range(len(failed))
         else:  # only a robot south of the field can finish now
-            candidates = np.flatnonzero(r.pos[:, 1] < -self.sim.field.half_h).tolist()
+            south = -self.sim.field.half_h
+            candidates = [k for k, y in enumerate(r.pos[:, 1].tolist()) if y < south]
         for k in candidates:
             if not (self.finished_lane[k] or failed[k] or fallback[k]) \
                     and self._lane_complete(k, step):
