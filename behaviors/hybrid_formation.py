@@ -444,13 +444,16 @@ class HybridFormation(Approach):
         members = sons.members(brains[0])
         r = self.sim.world.robots
         for u in self.unodes:
-            if u not in sons.dead and u not in members:
-                return False
             if u in sons.dead:
                 continue
+            if u not in members:
+                return False
             for c in sons.seen[u]:
                 if c not in members and not r.failed[int(c[1:])]:
                     return False
+            st = sons.uav[u]
+            if any(ch.key is None for ch in st.children.values()) and sons.free_robot_slots(u):
+                return False  # a robot without a slot while a slot is free
         return True
 
     def finished(self, step: int) -> bool:

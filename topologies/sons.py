@@ -123,6 +123,8 @@ class UavNode:
     """Bumped whenever ``holder`` changes (keys the slot memo)."""
     asked: int = -(1 << 30)
     """Tick this UAV last asked a child UAV for a spare robot."""
+    invited: dict[str, int] = field(default_factory=dict)
+    """Former siblings this (new) brain recruited, and when."""
     kin: dict[str, int] = field(default_factory=dict)
     """Robot -> tick of its last deny naming this UAV's own brain."""
     origin: tuple[float, float] = (0.0, 0.0)
@@ -452,17 +454,37 @@ class SoNS:
             parent, brain = m.payload
             if parent is None or parent == u or parent in st.children or parent in self.robot:
                 continue
+            if self._invite(u, parent, brain):
+                continue
             if self._may_join(u, brain):
                 st.pending = parent
                 self._send(u, parent, "reportForDuty", self._report(u))
                 return
 
+    def _invite(self, u: str, parent: str, brain: str) -> bool:
+        """An elected brain meets the tree of a former sibling: recruit its root.
+
+        The orphan root may see only its own robots, so it would never be denied by one
+        of the new brain's; the new brain, denied by one of the orphan's, recruits it.
+        """
+        st = self.uav[u]
+        if (st.parent is not None or st.candidates or not st.lost_brain
+                or brain != parent or brain not in st.heirs
+                or self._free_uav_branches(u) <= 0 or self.tick < st.grace_until):
+            return False
+        if st.invited.get(parent, -1 << 30) > self.tick - LOST_TICKS:
+            return True
+        st.invited[parent] = self.tick
+        self._send(u, parent, "recruit", st.brain)
+        return True
+
     def _accept_uav_parent(self, u: str, recruits) -> None:
         st = self.uav[u]
         if st.parent is not None:
             return
+        elected = st.candidates[0] if st.candidates else None
         for m in recruits:
-            if m.sender == st.pending and self._may_join(u, m.payload):
+            if m.sender in (st.pending, elected) and self._may_join(u, m.payload):
                 st.parent, st.pending, st.candidates = m.sender, None, []
                 st.may_rejoin = False
                 st.silence = 0
@@ -642,6 +664,11 @@ class SoNS:
             for c in uav_kids:
                 self._send(u, c, "lost_dismiss")
                 self._drop_child(st, c)
+
+    def free_robot_slots(self, u: str) -> int:
+        """Robot slots of ``u`` that no child holds."""
+        st = self.uav[u]
+        return sum(1 for k, (kd, _) in self.slots(u).items() if kd == ROBOT and k not in st.holder)
 
     def _need(self, u: str) -> list[tuple[float, float]]:
         """Unfilled robot slots of ``u`` (own body frame), nearest the origin first."""
