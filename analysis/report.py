@@ -15,6 +15,7 @@ import datetime as _dt
 import os
 import shutil
 import tempfile
+import textwrap
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -226,9 +227,10 @@ def compact_side_by_side(side: pd.DataFrame | None) -> str:
     rest = side[side["source"] == NOT_AVAILABLE]
     if len(rest):
         conds = list(dict.fromkeys(str(c) for c in rest["condition"]))
-        lines.append(f"  {len(conds)} more condition(s) ran ({', '.join(conds)}): the study's "
-                     "values are not available to compare; see the report.")
-    return "\n".join(lines)
+        lines += textwrap.wrap(f"{len(conds)} more condition(s) ran ({', '.join(conds)}): the "
+                               "study's values are not available to compare; see the report.",
+                               width=96, initial_indent="  ", subsequent_indent="    ")
+    return "\n".join(line.rstrip() for line in lines)
 
 
 # ---------------------------------------------------------------------------- assembly
