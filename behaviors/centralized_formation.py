@@ -180,10 +180,10 @@ class CentralizedFormation(Approach):
         """Robots the camera detects now and their body-frame pixel offsets."""
         u, r = self.sim.world.uavs, self.sim.world.robots
         seen, bx, by, _ = self.detector(u.pos, u.yaw, u.z, r.pos, r.yaw)
-        idx = np.flatnonzero(seen[0])
         mpp = self.mpp
-        return idx.tolist(), list(zip((bx[0, idx] / mpp).tolist(), (by[0, idx] / mpp).tolist(),
-                                      strict=True))
+        idx = [k for k, v in enumerate(seen[0].tolist()) if v]
+        bxl, byl = bx[0].tolist(), by[0].tolist()
+        return idx, [(bxl[k] / mpp, byl[k] / mpp) for k in idx]
 
     def _hub(self, tick: int) -> None:
         net = self.sim.network
@@ -250,13 +250,12 @@ class CentralizedFormation(Approach):
         if not children:
             return
         slots = [(0.0, self.slot_by[slot_of[k]]) for k in children]
-        orders = self.driver.drive(children, [self.last_px[k] for k in children],
-                                   [self.last_rel[k] for k in children], slots,
-                                   sweep.direction, nudges=not sweep.shifting)
+        vectors, nudges, _ = self.driver.drive_lists(
+            [self.last_px[k] for k in children], [self.last_rel[k] for k in children], slots,
+            sweep.direction, nudges=not sweep.shifting)
         self.drive_ticks += 1
         send = net.send
-        for k, (x, y), nudge in zip(children, orders.vectors.tolist(), orders.nudge.tolist(),
-                                    strict=True):
+        for k, (x, y), nudge in zip(children, vectors, nudges, strict=True):
             send(HUB, nodes[k], "drive", (x, y))
             if nudge:
                 send(HUB, nodes[k], "adjust_left" if nudge > 0 else "adjust_right")

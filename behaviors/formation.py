@@ -555,8 +555,18 @@ class SlotDriver:
 
         ``slot_px`` is (k, 2) body (x, y) pixels of each child's slot, ``child_rel_yaw``
         the child's heading relative to the parent's, ``direction`` +1 while travelling
-        along body +x and -1 when reversed. A plain loop: at the study's sizes it is
-        several times cheaper than array calls, and the per-child send costs more anyway.
+        along body +x and -1 when reversed. Arrays or lists are accepted.
+        """
+        vecs, nudge, dists = self.drive_lists(child_px, child_rel_yaw, slot_px, direction,
+                                              nudges)
+        return DriveOrders(np.asarray(children), np.array(vecs, dtype=float).reshape(-1, 2),
+                           np.array(nudge, dtype=np.int64), np.array(dists, dtype=float))
+
+    def drive_lists(self, child_px, child_rel_yaw, slot_px, direction: int, nudges: bool):
+        """:meth:`drive` as plain lists ``(vectors, nudge, error_px)``, for per-tick use.
+
+        A plain loop: at the study's sizes it is several times cheaper than array calls,
+        and the per-child send costs more anyway.
         """
         deadband, adjust = self.deadband_px, self.adjust_px
         vecs, nudge, dists = [], [], []
@@ -577,8 +587,7 @@ class SlotDriver:
                 vecs.append((c * ex + s * ey, -s * ex + c * ey))
             else:
                 vecs.append((0.0, 0.0))
-        return DriveOrders(np.asarray(children), np.array(vecs, dtype=float).reshape(-1, 2),
-                           np.array(nudge, dtype=np.int64), np.array(dists, dtype=float))
+        return vecs, nudge, dists
 
     def traffic(self, robots: np.ndarray, robot_px: np.ndarray, is_child: np.ndarray,
                 direction: int) -> list[tuple[int, int]]:
@@ -687,6 +696,7 @@ class BrainSweep:
         self.rearm = 0
         self.just_reversed = False
         self.detections: list[int] = []
+        self._leds = None
 
     @property
     def done(self) -> bool:
@@ -712,8 +722,25 @@ class BrainSweep:
         """
         if self.phase != TRAVEL or self.rearm > 0 or tick < self.start_tick:
             return self.command(tick, False, False)
+        if not self._leds_within_reach(camera, ux, uy, uz, leds):
+            return self.command(tick, False, False)
         u = led_u(camera, ux, uy, uz, uyaw, leds)
         return self.command(tick, border_seen(u, self.front), border_seen(u, self.rear))
+
+    def _leds_within_reach(self, camera: Camera, ux: float, uy: float, uz: float,
+                           leds: np.ndarray) -> bool:
+        """Whether some LED is near enough to fall in a window (an exact cull).
+
+        An LED in a window is at most ``reach`` = max |u - 320| x depth / f ahead or
+        behind, and its body-x offset never exceeds its distance.
+        """
+        if self._leds is None or self._leds[0] is not leds:
+            self._leds = (leds, leds.tolist())
+        depth = uz - camera.mount - LED_Z
+        reach = max(abs(u - IMAGE_HALF_U) for u in (*self.front, *self.rear))
+        reach = reach * depth / camera.focal * (1 + 1e-9) + 1e-12
+        r2 = reach * reach
+        return any((x - ux) ** 2 + (y - uy) ** 2 <= r2 for x, y in self._leds[1])
 
     def command(self, tick: int, front: bool, rear: bool) -> tuple[float, float]:
         """Body-frame velocity (vx, vy) m/s for this tick, given the border readings."""
