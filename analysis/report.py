@@ -175,12 +175,17 @@ def pairs_table(pairs: pd.DataFrame, condition: str) -> Table:
                  "approach; n(A), n(B) per row)")
 
 
+def _yes_no(flag) -> str:
+    return "" if flag is None or pd.isna(flag) else ("yes" if flag else "no")
+
+
 def side_table(side: pd.DataFrame) -> Table:
     """The comparison with the study: our mean and CI, the study's mean, difference, inside."""
     rows = []
     for r in side.itertuples(index=False):
         avail = r.source != NOT_AVAILABLE
-        inside = "" if not avail or pd.isna(r.study_in_ci) else ("yes" if r.study_in_ci else "no")
+        inside = _yes_no(r.study_in_ci) if avail else ""
+        ours_in = _yes_no(r.ours_in_study_ci) if avail else ""
         rows.append({"condition": r.condition, "approach": approach_label(r.approach),
                      "metric": METRIC_SYMBOLS.get(r.metric, r.metric), "n (ours)": r.n,
                      "ours M": fmt(r.mean, r.metric),
@@ -188,9 +193,10 @@ def side_table(side: pd.DataFrame) -> Table:
                      "study M": fmt(r.study_mean, r.metric) if avail else NOT_AVAILABLE,
                      "n (study)": int(r.study_n) if avail and pd.notna(r.study_n) else "",
                      "ours − study": fmt(r.diff, r.metric) if avail else "",
-                     "study M in our CI": inside})
+                     "study M in our CI": inside, "our M in study CI": ours_in})
     return Table(pd.DataFrame(rows), "Side by side with the study (n = trials per approach "
-                 "and condition, ours and the study's)")
+                 "and condition, ours and the study's; the study prints no CI for T, so the "
+                 "last column is empty there)")
 
 
 def compact_side_by_side(side: pd.DataFrame | None) -> str:

@@ -64,12 +64,16 @@ def load_results(results_dir: str | Path):
 
 def main(args) -> int:
     """Build the report and say where it is."""
-    from analysis.report import write_report
+    from analysis.report import analyse, compact_side_by_side, write_report
 
     results = load_results(args.results)
     out = Path(args.out) if args.out else Path(args.results) / "report"
     title = args.title or f"commsim report: {Path(args.results).resolve().name}"
-    write_report(results, out, title=title)
+    analysis = analyse(results)
+    write_report(results, out, title=title, analysis=analysis)
+    if analysis.side is not None:
+        print(compact_side_by_side(analysis.side))
+    print(f"{len(results.ok)} trials ok, {len(results.failed)} failed.")
     print(f"report: {out / 'report.html'}  (Markdown: {out / 'report.md'}, "
           f"figures: {out / 'figures'})")
     return 0
