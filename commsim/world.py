@@ -93,7 +93,7 @@ class World:
             r.pos, r.failed, ROBOT_RADIUS, *self.obstacles.args()[:4],
             *self.obstacles.args()[4:], HALF, CONTACT_ITERATIONS)
         u = self.uavs
-        if len(u):
+        if len(u) and u.vel.any():  # static beacons and hovering UAVs cost nothing
             live = ~u.failed
             c, s = np.cos(u.yaw), np.sin(u.yaw)
             vx = c * u.vel[:, 0] - s * u.vel[:, 1]
