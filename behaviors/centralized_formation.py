@@ -25,6 +25,7 @@ import numpy as np
 
 from commsim.approach import Approach
 from commsim.camera import HIGH_CAMERA, IMAGE_HALF_U, TagDetector
+from commsim.errors import ConfigError
 from commsim.kinematics import DT
 from commsim.registry import register
 from commsim.world import UAVs
@@ -71,6 +72,8 @@ MIN_ROBOT = 0.10
 RECRUIT_RETRY = 3
 """Ticks before an unanswered recruit is sent again (a robustness choice; no reference)."""
 STOP = (0.0, 0.0)
+AFTER_HUB_LOSS = ("fixed", "stagnation")
+"""End of a trial whose hub failed: the planned step, or the k3 stagnation rule."""
 
 
 def border_window(window: tuple[float, float], z: float) -> tuple[float, float]:
@@ -128,6 +131,10 @@ class CentralizedFormation(Approach):
 
     def setup(self) -> None:
         """Star, radio ranges, slots and the per-robot state."""
+        if self.opts["after_hub_loss"] not in AFTER_HUB_LOSS:
+            raise ConfigError("options.after_hub_loss",
+                              f"must be one of {', '.join(AFTER_HUB_LOSS)} "
+                              f"(got {self.opts['after_hub_loss']!r})")
         sim = self.sim
         n = len(sim.world.robots)
         self.n = n

@@ -173,3 +173,12 @@ def test_wide_line_on_a_large_field_raises_the_uav():
     assert sim.world.uavs.z[0] == pytest.approx(6.0)  # an 8 m line: twice the 4 m field's
     s = sim.run().summary
     assert s["alpha"] == 100.0 and s["fallback_robots"] == 0
+
+
+def test_bad_option_is_a_config_error():
+    from commsim import ConfigError
+
+    with pytest.raises(ConfigError, match="options.after_hub_loss"):
+        Simulation(scenario(options={"after_hub_loss": "never"}))
+    with pytest.raises(ConfigError, match="options.occlusion"):
+        Simulation(scenario(options={"occlusion": "yes"}))
