@@ -24,7 +24,7 @@ import math
 import numpy as np
 
 from commsim.approach import Approach
-from commsim.camera import PREDETERMINED_CAMERA, detect_all
+from commsim.camera import PREDETERMINED_CAMERA, Camera, detect_all
 from commsim.errors import ConfigError
 from commsim.field import CELL
 from commsim.registry import register
@@ -49,6 +49,8 @@ VEHICLE50 = 5
 """Index of vehicle50, which starts 5 cm east of its lane's left column (0.675 m)."""
 VEHICLE50_OFFSET = 0.05
 REFERENCE_ROBOTS = 8
+REFERENCE_FIELD = 4.0
+"""The original's field (m); larger fields raise the UAV in proportion (inferred, 9)."""
 RAY_LENGTH = 0.05
 OCCLUSION_TESTS = ("corners", "centre", "none")
 """How obstacle boxes hide tags: the original tests the four tag corners (5.0); the
@@ -371,12 +373,18 @@ class Predetermined(Approach):
             xs[VEHICLE50] += VEHICLE50_OFFSET
         pos = np.column_stack([xs, np.full(s.robots, -f.half_h - START_SOUTH_OF_FIELD)])
         robots = GroundRobots(pos=pos.astype(np.float64), yaw=np.full(s.robots, START_YAW))
-        uavs = UAVs(pos=np.zeros((1, 2)), yaw=np.zeros(1), z=np.array([UAV_Z]), ids=[HUB])
+        z = UAV_Z * self._altitude_factor()
+        uavs = UAVs(pos=np.zeros((1, 2)), yaw=np.zeros(1), z=np.array([z]), ids=[HUB])
         return robots, uavs
+
+    def _altitude_factor(self) -> float:
+        """How much higher than 2 m the UAV flies to see a field larger than 4 m (9)."""
+        f = self.sim.field
+        return max(1.0, f.width / REFERENCE_FIELD, f.height / REFERENCE_FIELD)
 
     def _reference_size(self) -> bool:
         f = self.sim.field
-        return self.sim.scenario.robots == REFERENCE_ROBOTS and f.width == 4.0
+        return self.sim.scenario.robots == REFERENCE_ROBOTS and f.width == REFERENCE_FIELD
 
     def setup(self) -> None:
         """Lane plan, supervisor, robot controllers, star topology and radio ranges."""
@@ -388,7 +396,10 @@ class Predetermined(Approach):
         sim.radio_ranges[HUB] = UAV_RANGE
         for node in self.nodes:
             sim.radio_ranges[node] = ROBOT_RANGE
-        self.camera = PREDETERMINED_CAMERA
+        factor = self._altitude_factor()
+        self.camera = PREDETERMINED_CAMERA if factor == 1.0 else Camera(
+            focal=PREDETERMINED_CAMERA.focal, near=PREDETERMINED_CAMERA.near,
+            far=PREDETERMINED_CAMERA.far * factor)
         occlusion = self.opts["tag_occlusion"]
         if occlusion not in OCCLUSION_TESTS:
             raise ConfigError("options.tag_occlusion", f"must be one of "
@@ -396,8 +407,10 @@ class Predetermined(Approach):
                                                        f"(got {occlusion!r})")
         self.occluders = None if occlusion == "none" else sim.world.obstacles
         self.corner_test = occlusion == "corners"
-        self.scale = self.camera.focal / self.camera.depth(UAV_Z)  # px per m at the tags
-        unit = self.scale / UNITS_PER_M if self.opts["fix_pixel_scale"] else 1.0
+        uav_z = float(sim.world.uavs.z[0])
+        self.scale = self.camera.focal / self.camera.depth(uav_z)  # px per m at the tags
+        # the code's belief: 1 px = 1 cm at 2 m, i.e. factor cm per px higher up
+        unit = self.scale / UNITS_PER_M if self.opts["fix_pixel_scale"] else 1.0 / factor
         resume = UNITS_PER_M * unit if self.opts["fix_resume_thresholds"] else 1.0
         lanes = plan_lanes(n, sim.field.width, sim.field.height, unit)
         window = WINDOW_UNITS * sim.field.half_h / 2.0 * unit

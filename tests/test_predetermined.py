@@ -33,7 +33,7 @@ def scenario(**kw) -> Scenario:
     return Scenario(**kw)
 
 
-def pass_columns(lanes, fld: Field) -> list[int]:
+def pass_columns(lanes, fld: Field, px_to_m: float = PX_TO_M) -> list[int]:
     """Grid column of every vertical pass of every lane, from the real waypoint x."""
     cols = []
     for lane in lanes:
@@ -41,7 +41,7 @@ def pass_columns(lanes, fld: Field) -> list[int]:
         for w in range(len(wps)):
             vertical = w == 0 or wps[w, 0] == wps[w - 1, 0]
             if vertical:
-                _, j, inside = fld.cells(np.array([wps[w, 0] * PX_TO_M]), np.array([0.0]))
+                _, j, inside = fld.cells(np.array([wps[w, 0] * px_to_m]), np.array([0.0]))
                 assert inside[0]
                 cols.append(int(j[0]))
     return cols
@@ -262,6 +262,20 @@ def test_scaling_to_4_and_16_robots_without_obstacles():
     r16 = Simulation(scenario(robots=16, obstacles=0, seed=1)).run().summary
     assert r4["alpha"] == 100.0 and r16["alpha"] == 100.0
     assert r16["T"] < 1600 < 2900 < r4["T"] < 9000
+
+
+def test_a_larger_field_raises_the_uav_and_keeps_every_robot_in_view():
+    sim = Simulation(scenario(robots=8, obstacles=0, field_width=8.0, field_height=8.0,
+                              max_ticks=400))
+    r = sim.run().summary
+    assert sim.world.uavs.z[0] == 4.0
+    assert all(lane is not None for lane in sim.approach.uav.lane_of)
+    assert r["msgs_sent"] == 8 * 400  # everyone seen, every tick
+    # the lanes still cover every column (1 px taken for 2 cm at 4 m, really 1.97 cm)
+    px_to_m = 1.0 / sim.approach.scale
+    lanes = sim.approach.uav.lanes
+    cols = pass_columns(lanes, Field(8.0, 8.0), px_to_m)
+    assert sorted(cols) == list(range(32))
 
 
 def test_too_many_robots_and_bad_options_are_config_errors():
