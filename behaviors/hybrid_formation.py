@@ -109,6 +109,7 @@ class HybridFormation(Approach):
         "generated_gene": False,  # True: the derived line gene even for 8 robots on 4 m
         "fixed_end": True,  # 8 robots, original gene: stop at T = 4101 (reference 7.5)
         "recruit_backoff": RECRUIT_BACKOFF,  # 0: recruit every seen non-child every tick
+        "warmup_traffic_rule": False,  # True: avoid/avoid2 also before tick 1000
         "wheel_spinup": 0.0,  # rad/s per tick a wheel may change (0: instant, the engine's)
     }
 
@@ -355,7 +356,13 @@ class HybridFormation(Approach):
         self.sim.network.send(node, c, "drive", (vec, ch.pose, snap))
 
     def _traffic(self, node: str, is_brain: bool, direction: int) -> None:
-        """avoid/avoid2 (reference 5.3.4), with the child-UAV south bug (10.2 item 10)."""
+        """avoid/avoid2 (reference 5.3.4), with the child-UAV south bug (10.2 item 10).
+
+        Not during the warm-up unless ``warmup_traffic_rule``: "avoid2" acts only after
+        tick 1000 (5.3.6), and a lone "avoid" (stop) then jams robots packed at the start.
+        """
+        if self.sim.tick <= self.warmup_ticks and not self.opts["warmup_traffic_rule"]:
+            return
         if not is_brain and direction < 0 and not self.opts["fix_traffic_rule_south"]:
             return
         seen = self.sons.seen[node]

@@ -671,11 +671,22 @@ class SoNS:
         return sum(1 for k, (kd, _) in self.slots(u).items() if kd == ROBOT and k not in st.holder)
 
     def _need(self, u: str) -> list[tuple[float, float]]:
-        """Unfilled robot slots of ``u`` (own body frame), nearest the origin first."""
+        """Robot slots of ``u``'s sub-tree still to fill (own body frame): its own unfilled
+        slots, then those its child UAVs report and no hand-off serves yet, less its
+        spare robots."""
         st = self.uav[u]
-        spare = sum(1 for ch in st.children.values() if ch.kind == ROBOT and ch.key is None
-                    and ch.handoff is None)
+        spare = 0
+        busy = set()
+        for ch in st.children.values():
+            if ch.kind == ROBOT and ch.key is None:
+                if ch.handoff is None:
+                    spare += 1
+                else:
+                    busy.add(ch.handoff)
         free = [t for k, (kd, t) in self.slots(u).items() if kd == ROBOT and k not in st.holder]
+        for v, ch in st.children.items():
+            if ch.kind == UAV and ch.need and v not in busy:
+                free.extend(self._in_frame(ch, p) for p in ch.need)
         return free[spare:] if spare < len(free) else []
 
     def _spare(self, u: str) -> int:
