@@ -151,7 +151,6 @@ class LaneSupervisor:
         self.lane_of: list[Lane | None] = [None] * n
         self.wp = [0] * n
         self.done = [False] * n
-        self.done_tick = [0] * n
         self.armed = [True] * n
         self.mode = [NORMAL] * n
         self.budget = [0] * n
@@ -171,14 +170,14 @@ class LaneSupervisor:
         lane = self.lane_of[k]
         return lane is not None and (self.done[k] or self.wp[k] == len(lane.points) - 1)
 
-    def command(self, k: int, x: float, y: float, heading: float, tick: int):
+    def command(self, k: int, x: float, y: float, heading: float):
         """(kind, payload) for robot ``k`` at (x, y) px with image-frame heading (deg)."""
         lane = self.lane_of[k]
         if lane is None or self.done[k]:
             return "setspeed", STOP
         tx, ty = lane.points[self.wp[k]]
         if math.hypot(tx - x, ty - y) < REACH_PX:
-            self._advance(k, lane, tick)
+            self._advance(k, lane)
             return "setspeed", STOP
         delta = wrap_deg(math.degrees(math.atan2(ty - y, tx - x)) - heading)
         mode = self.mode[k]
@@ -194,14 +193,13 @@ class LaneSupervisor:
             self.stats["circulations"] += 1
         return cmd
 
-    def _advance(self, k: int, lane: Lane, tick: int) -> None:
+    def _advance(self, k: int, lane: Lane) -> None:
         self.wp[k] += 1
         self.armed[k] = False  # re-armed once re-aligned and driving straight
         if self.mode[k] == FLAGGED and not self.keep_flag:
             self.mode[k] = NORMAL  # a new leg starts with a fresh encounter check
         if self.wp[k] == len(lane.points):
             self.done[k] = True
-            self.done_tick[k] = tick
 
     def _track(self, k: int, delta: float):
         if abs(delta) > ALIGN_DEG:
@@ -212,7 +210,7 @@ class LaneSupervisor:
     def _circulating(self, k: int, lane: Lane, x: float, y: float, delta: float):
         self.budget[k] -= 1
         spent = self.budget[k] <= 0 if self.fix_budget else self.budget[k] == 0
-        if self.budget[k] == 0 and abs(delta) <= ALIGN_DEG:
+        if not self.fix_budget and self.budget[k] == 0 and abs(delta) <= ALIGN_DEG:
             self.stats["budget_missed"] += 1
         if abs(delta) <= ALIGN_DEG and not (self.fix_budget and spent):
             return "setspeed", CRUISE  # no stop test: a budget reaching 0 here is missed
@@ -464,7 +462,7 @@ class Predetermined(Approach):
             return
         heading = np.degrees(r.yaw - u.yaw[0]).tolist()
         for k in robots:
-            kind, payload = self.uav.command(k, px[k], py[k], heading[k], tick)
+            kind, payload = self.uav.command(k, px[k], py[k], heading[k])
             net.send(HUB, self.nodes[k], kind, payload)
 
     def post_step(self, tick: int) -> None:
