@@ -200,6 +200,15 @@ def failure_label(value) -> str:
     return "; ".join(parts)
 
 
+def _failure_order(label: str):
+    """Sort failure labels by who fails, then numerically by step."""
+    parts = []
+    for part in label.split("; "):
+        who, _, step = part.partition(" at step ")
+        parts.append((who, int(step) if step.isdigit() else 0))
+    return parts
+
+
 def failure_effects(df: pd.DataFrame, metrics: Sequence[str] = ("alpha", "rho"),
                     group: Sequence[str] = ()) -> Findings:
     """What each UAV failure costs against the same approach (and ``group``) without one.
@@ -218,7 +227,17 @@ def failure_effects(df: pd.DataFrame, metrics: Sequence[str] = ("alpha", "rho"),
         ctx = dict(zip(keys, gkey, strict=True))
         ref = g[g["failure"] == "none"]
         where = "".join(f", {k} = {_value_label(v)}" for k, v in ctx.items() if k != "approach")
-        for fail, f in g[g["failure"] != "none"].groupby("failure", sort=True):
+        failing = g[g["failure"] != "none"]
+        for fail in sorted(failing["failure"].unique(), key=_failure_order):
+            f = failing[failing["failure"] == fail]
+            if "uav_failures" in f:
+                fired = pd.to_numeric(f["uav_failures"], errors="coerce").fillna(0) > 0
+                if not fired.all():
+                    sentences.append(
+                        f"{approach_label(ctx['approach'])}{where}, {fail}: the failure did not "
+                        f"happen in {int((~fired).sum())} of {len(f)} trials (they ended "
+                        "first); those trials are left out.")
+                f = f[fired]
             for m in metrics:
                 x, y = f[m].to_numpy(float), ref[m].to_numpy(float)
                 if len(x) < 2 or len(y) < 2:

@@ -255,7 +255,9 @@ def effect_slices(analysis: Analysis) -> dict[str, pd.DataFrame]:
             if other != key:
                 mask &= analysis.summary[other] == res.baseline[other]
         sub = analysis.summary[mask]
-        if sub[key].nunique() >= 2:
+        # a line plot needs a numeric axis (not, say, a list of UAV failures)
+        numeric = pd.to_numeric(sub[key], errors="coerce").notna().all()
+        if sub[key].nunique() >= 2 and numeric:
             out[key] = sub
     return out
 
