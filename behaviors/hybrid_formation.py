@@ -51,7 +51,7 @@ from commsim.camera import BEACON_CAMERA, detect_all
 from commsim.kinematics import DT
 from commsim.registry import register
 from commsim.world import UAVs
-from topologies.caterpillar import ROBOT, UAV, line_gene, original_gene, uav_count
+from topologies.caterpillar import UAV, line_gene, original_gene, uav_count
 from topologies.sons import RECRUIT_BACKOFF, SoNS
 
 from .boundary import reflect
@@ -242,9 +242,10 @@ class HybridFormation(Approach):
         ox, oy = st.origin
         d = math.hypot(ox, oy)
         if d > UAV_DEADBAND_PX * self.mpp:
-            step = min(UAV_SPEED * DT, d)
-            vx += UAV_SPEED * ox / d * step / (UAV_SPEED * DT)
-            vy += UAV_SPEED * oy / d * step / (UAV_SPEED * DT)
+            # a new brain flies to the old brain's place on top of the sweep motion
+            step = min(UAV_SPEED * DT, d)  # metres this tick, not past the place
+            vx += ox / d * step / DT
+            vy += oy / d * step / DT
             st.origin = (ox - ox / d * step, oy - oy / d * step)
         elif d > 0:
             st.origin = (0.0, 0.0)
@@ -506,5 +507,3 @@ class HybridFormation(Approach):
             "uavs": self.m,
         }
 
-
-__all__ = ["HybridFormation", "ROBOT"]

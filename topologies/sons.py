@@ -299,6 +299,33 @@ class SoNS:
         if u in self.dead:
             return
         st = self.uav[u]
+        heard, denies, recruits, reports = self._read(u, inbox)
+        if st.parent is not None and not heard:
+            st.silence += 1
+            if st.silence >= LOST_TICKS:
+                self._orphan(u)
+        elif st.parent is not None:
+            st.silence = 0
+        self._accept_uav_parent(u, recruits)
+        self._track_children(u, reports)
+        self._answer_reports(u, reports)
+        self._join(u, denies)
+        self._elect_timeout(u)
+        self._assign_slots(u)
+        self._rebalance(u)
+        self._recruit(u)
+        if st.parent is not None:
+            self._send(u, st.parent, "reportForDuty", self._report(u))
+        info = (st.brain, self._heirs(u))
+        for c, ch in st.children.items():
+            if ch.kind == UAV and (ch.told != info or self.tick % BRAIN_REFRESH == 0):
+                ch.told = info
+                self._send(u, c, "brain", info)
+
+    def _read(self, u: str, inbox) -> tuple[bool, list, list, dict]:
+        """Handle the tree messages that need no reply; return whether the parent was
+        heard, and the denies, UAV recruits and reports to act on."""
+        st = self.uav[u]
         heard = False
         denies = []
         recruits = []
@@ -334,27 +361,7 @@ class SoNS:
             elif k == "assign":
                 if m.sender == st.parent:
                     self._hand_up(u, m.payload)
-        if st.parent is not None and not heard:
-            st.silence += 1
-            if st.silence >= LOST_TICKS:
-                self._orphan(u)
-        elif st.parent is not None:
-            st.silence = 0
-        self._accept_uav_parent(u, recruits)
-        self._track_children(u, reports)
-        self._answer_reports(u, reports)
-        self._join(u, denies)
-        self._elect_timeout(u)
-        self._assign_slots(u)
-        self._rebalance(u)
-        self._recruit(u)
-        if st.parent is not None:
-            self._send(u, st.parent, "reportForDuty", self._report(u))
-        info = (st.brain, self._heirs(u))
-        for c, ch in st.children.items():
-            if ch.kind == UAV and (ch.told != info or self.tick % BRAIN_REFRESH == 0):
-                ch.told = info
-                self._send(u, c, "brain", info)
+        return heard, denies, recruits, reports
 
     def _report(self, u: str) -> tuple:
         """reportForDuty payload: sightings, unfilled robot slots, spare robots."""
