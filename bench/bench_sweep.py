@@ -5,6 +5,9 @@ their ratio (target <= 0.6 on 2 free cores), the CPU seconds each run used and t
 average. Each run is a fresh interpreter, so both include imports and numba cache
 loading, as a user's ``commsim sweep`` would. With ``--repeat`` the best of K is kept
 (the machine is shared: the best run is the one least disturbed).
+
+Equal CPU seconds for both runs mean the pool adds no work; the wall-time ratio then
+depends only on how many cores are free.
 """
 
 import argparse
@@ -55,6 +58,18 @@ def main() -> None:
     print(f"ratio    : {two / one:6.2f}  (target <= 0.6)")
     print(f"load average {load0:.2f} before, {os.getloadavg()[0]:.2f} after "
           f"({os.cpu_count()} cores)")
+    if autogroup() and load0 > 1.5:
+        print("note: the kernel schedules by session (sched_autogroup), so while other "
+              "sessions are busy\n      this session's CPU share is fixed and a second "
+              "worker cannot speed it up;\n      the ratio is meaningful on free cores only")
+
+
+def autogroup() -> bool:
+    try:
+        with open("/proc/sys/kernel/sched_autogroup_enabled") as fh:
+            return fh.read().strip() == "1"
+    except OSError:
+        return False
 
 
 if __name__ == "__main__":
