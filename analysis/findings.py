@@ -29,7 +29,6 @@ from scipy import stats
 from .results import approach_label
 from .stats import describe
 
-SIGNIFICANCE = 0.05
 BASELINE_APPROACH = "random_walk"
 METRIC_NAMES = {"alpha": "completeness α (%)", "rho": "uniformity ρ", "T": "sweep time T (ticks)",
                 "queue_peak": "peak send queue (messages)", "latency_mean": "mean latency (ticks)",
@@ -102,9 +101,10 @@ def degradation(df: pd.DataFrame, key: str, metric: str = "alpha",
                 baseline: str = BASELINE_APPROACH) -> Findings:
     """A metric against ``key`` per approach, and where each falls to the baseline's level.
 
-    An approach is "at the random-walk level" at the first ``key`` value where a two-sided
-    Mann–Whitney U test finds no difference from the random walk at that value
-    (p >= 0.05) or its mean is worse than the random walk's.
+    An approach is "at the random-walk level" at the first ``key`` value where its mean is
+    no better than the upper end of the random walk's 95 % CI at that value (the lower end
+    for T, where lower is better). The two-sided Mann–Whitney U p-value is quoted beside
+    it. (A rule on the p-value alone would call any difference "the same level" at small n.)
     """
     ok = df[df["status"] == "ok"] if "status" in df else df
     table = describe_by(ok, ["approach", key], metric)
@@ -132,9 +132,14 @@ def degradation(df: pd.DataFrame, key: str, metric: str = "alpha",
             b = base.get(row[key], np.array([]))
             p = _mwu(x, b)
             table.loc[idx, "p_vs_baseline"] = p
-            worse = (np.mean(x) <= np.mean(b)) if better_is_higher else (np.mean(x) >= np.mean(b))
-            if reached is None and len(b) and (p >= SIGNIFICANCE or worse):
-                reached = (row, p, float(np.mean(b)))
+            if not len(b):
+                continue
+            d = describe(b)
+            hi = d.ci_hi if math.isfinite(d.ci_hi) else d.mean
+            lo = d.ci_lo if math.isfinite(d.ci_lo) else d.mean
+            level = (np.mean(x) <= hi) if better_is_higher else (np.mean(x) >= lo)
+            if reached is None and level:
+                reached = (row, p, float(d.mean))
         if reached is not None:
             row, p, mb = reached
             sentences.append(
