@@ -100,6 +100,9 @@ IMMUNITY_TICKS = 30
 """The half-circle routine is off for 30 ticks after a circulation ends."""
 LOST_LINK_TICKS = 3
 """More than 3 ticks without a message: the hub is lost."""
+RECRUIT_WINDOW = 1 + LOST_LINK_TICKS
+"""A robot that hears the hub but is not driven this long after "recruit" is due
+(recruit, then driving a tick later) has no supervisor: a message was lost (inferred)."""
 IDLE, RECRUITED, DRIVING, SPINNING = 0, 1, 2, 3
 """Robot phases: before "recruit", recruited, driving (phase 1), phase-2 spin."""
 
@@ -252,6 +255,7 @@ class LaneFollower:
         self.circulating = [False] * n
         self.immunity = [0] * n
         self.last_heard = [0] * n
+        self.first_heard = [0] * n
         self.driven = [False] * n
         self.fallback = [False] * n
         self.fallback_since = [0] * n
@@ -268,14 +272,17 @@ class LaneFollower:
             return
         if msg is not None or overheard:
             self.last_heard[k] = tick
+            if not self.first_heard[k]:
+                self.first_heard[k] = tick
         elif tick - self.last_heard[k] > LOST_LINK_TICKS:
-            self.fallback[k] = True
-            self.fallback_since[k] = tick
-            if not self.keep_last_wheels:
-                wheels[k] = self.rules.command(k, p)
+            self._fall_back(k, p, wheels, tick)
             return
         if msg is not None:
             self._receive(k, msg.kind)
+        if self.phase[k] < DRIVING and self.first_heard[k] \
+                and tick - self.first_heard[k] > RECRUIT_WINDOW:
+            self._fall_back(k, p, wheels, tick)  # recruit or driving never came
+            return
         phase = self.phase[k]
         if phase == SPINNING:
             wheels[k] = SPIN_RIGHT_SLOW
@@ -284,6 +291,12 @@ class LaneFollower:
                               else None)
             if cmd is not None:
                 wheels[k] = cmd  # otherwise hold the last wheel speeds (C)
+
+    def _fall_back(self, k: int, p, wheels: np.ndarray, tick: int) -> None:
+        self.fallback[k] = True
+        self.fallback_since[k] = tick
+        if not self.keep_last_wheels:
+            wheels[k] = self.rules.command(k, p)
 
     def _receive(self, k: int, kind: str) -> None:
         phase = self.phase[k]

@@ -154,6 +154,23 @@ def test_robot_loses_the_hub_after_three_silent_ticks():
     assert f.fallback[0]
 
 
+def test_a_robot_never_driven_has_no_supervisor():
+    f, w = follower(), np.zeros((1, 2))
+    free = [0.0] * 12
+    for t in range(2, 7):  # it overhears the hub, but its own recruit was lost
+        f.step(0, None, True, free, w, t)
+    assert not f.fallback[0]
+    f.step(0, None, True, free, w, 7)
+    assert f.fallback[0] and tuple(w[0]) == CRUISE
+
+
+def test_lost_recruits_under_loss_do_not_hold_up_the_end():
+    r = Simulation(scenario(seed=1, network={"loss": 0.1})).run().summary
+    assert r["fallback_robots"] == 2  # their recruit or driving message was dropped
+    assert r["lanes_completed"] == 6
+    assert r["T"] < 30000  # lanes done, then k3 ticks without a new cell
+
+
 def test_wrap():
     assert wrap_deg(181.0) == pytest.approx(-179.0)
     assert wrap_deg(-540.0) == 180.0
