@@ -235,3 +235,18 @@ def test_robots_of_a_failed_child_uav_fall_back_to_the_random_walk():
     rw = {(7.0, 7.0), (7.0, -7.0), (-7.0, 7.0), (-7.0, -7.0), (7.0, 0.0), (0.0, 7.0)}
     assert all(w in rw for w in fallen.values())  # rule set RW, s = 20, clamp 7
     assert sim.approach.extra_results()["fallback_robots"] >= len(kids)
+
+
+def test_a_false_alarm_brain_steps_down_when_the_old_brain_is_heard_of():
+    # a 6-tick blackout of the u0-u1 link: u1 hears nothing, elects itself, then is denied
+    # by a robot of u0's tree and re-joins it
+    sim = Simulation(scenario(seed=3, max_ticks=250, faults={"blackouts": [
+        {"start": 100, "end": 106, "link": ["u0", "u1"]}]}))
+    check_every_tick(sim)
+    brains = []
+    sim.observers.append(lambda s: brains.append(tuple(s.approach.sons.brains())))
+    sim.run()
+    sons = sim.approach.sons
+    assert [(old, new) for _, old, new in sons.brain_changes] == [("u0", "u1")]
+    assert ("u0", "u1") in brains and brains[-1] == ("u0",)
+    assert sons.members("u0") == set(sons.uav) | set(sons.robot)

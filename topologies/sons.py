@@ -446,9 +446,12 @@ class SoNS:
             self._follow_candidate(u)
 
     def _may_join(self, u: str, brain: str) -> bool:
+        """Whether root ``u`` may join the tree of ``brain`` now."""
         st = self.uav[u]
         if st.parent is not None or brain == u or self.tick < st.grace_until:
             return False
+        if st.lost_brain and brain == st.lost_brain:
+            return True  # the brain it gave up for lost is alive (a false alarm): rejoin
         if st.candidates:
             return brain == st.candidates[0]
         if st.may_rejoin:
@@ -493,7 +496,7 @@ class SoNS:
         for m in recruits:
             if m.sender in (st.pending, elected) and self._may_join(u, m.payload):
                 st.parent, st.pending, st.candidates = m.sender, None, []
-                st.may_rejoin = False
+                st.may_rejoin, st.origin = False, (0.0, 0.0)
                 st.silence = 0
                 self._set_brain(u, m.payload, st.heirs)
                 self._send(u, m.sender, "ack")
