@@ -424,7 +424,7 @@ class Predetermined(Approach):
         unit = self.scale / UNITS_PER_M if self.opts["fix_pixel_scale"] else 1.0 / factor
         resume = UNITS_PER_M * unit if self.opts["fix_resume_thresholds"] else 1.0
         lanes = plan_lanes(n, sim.field.width, sim.field.height, unit)
-        window = WINDOW_UNITS * sim.field.half_h / 2.0 * unit
+        window = WINDOW_UNITS * sim.field.half_h / (REFERENCE_FIELD / 2) * unit
         self.uav = LaneSupervisor(lanes, n, window, RESUME_LATERAL * resume,
                                   RESUME_PROGRESS * resume, self.opts["fix_budget_check"],
                                   self.opts["flag_survives_waypoints"])
@@ -553,6 +553,7 @@ class Predetermined(Approach):
         out["lanes_completed"] = len(done)
         out["lane_completion_ticks"] = ";".join(str(t) for t in self.finish_tick)
         out["lane_completion_max"] = max(done) if done else 0
+        out["hub_failed_step"] = self.hub_dead_at
         out["fallback_robots"] = sum(fb.fallback)
         out["fallback_robot_ticks"] = sum(end - since + 1 for since, on in
                                           zip(fb.fallback_since, fb.fallback, strict=True) if on)

@@ -236,7 +236,7 @@ def test_hub_failure_reverts_robots_to_random_walk():
     res = sim.run()
     r = res.summary
     assert sim.approach.uav_for_role("hub") is None
-    assert r["fallback_robots"] == 8
+    assert r["fallback_robots"] == 8 and r["hub_failed_step"] == 400
     assert all(400 < t <= 405 for t in sim.approach.robots.fallback_since)
     assert r["fallback_robot_ticks"] > 8 * 2000
     # random walkers keep finding cells, reflected back into the field at its edge
