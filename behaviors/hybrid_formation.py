@@ -110,7 +110,6 @@ class HybridFormation(Approach):
         "fixed_end": True,  # 8 robots, original gene: stop at T = 4101 (reference 7.5)
         "recruit_backoff": RECRUIT_BACKOFF,  # 0: recruit every seen non-child every tick
         "warmup_traffic_rule": False,  # True: avoid/avoid2 also before tick 1000
-        "wheel_spinup": 0.0,  # rad/s per tick a wheel may change (0: instant, the engine's)
     }
 
     # ------------------------------------------------------------------ construction
@@ -164,8 +163,6 @@ class HybridFormation(Approach):
         self.rules = FormationRules(self.n, rng)
         self.rw = RandomWalkRules(self.n, rng)
         self.connected = [False] * self.n
-        self.applied = np.zeros((self.n, 2))
-        self._step = np.zeros((self.n, 2))
         # per-UAV motion state
         self.direction = [1] * self.m
         self.last_vec = [(0.0, 0.0)] * self.m
@@ -404,22 +401,6 @@ class HybridFormation(Approach):
                 self.connected[k] = True
                 self.rules.reset(k)
             wheels[k] = self.rules.command(k, tick, prox[k], parse_orders(msgs, parent))
-        if self.opts["wheel_spinup"] > 0:
-            self._spin_up(wheels, failed)
-
-    def _spin_up(self, wheels: np.ndarray, failed: np.ndarray) -> None:
-        """Wheels reach a new command at ``wheel_spinup`` rad/s per tick (experimental).
-
-        The original's wheel joints are velocity motors with ``max_impulse = 0.005``
-        (reference 4.1) and need a few ticks to reach a command; the engine's wheels
-        reach it within the tick. This option models the spin-up in the approach.
-        """
-        a = self.opts["wheel_spinup"]
-        applied = self.applied
-        np.clip(wheels - applied, -a, a, out=self._step)
-        applied += self._step
-        applied[failed] = 0.0
-        wheels[:] = applied
 
     # ---------------------------------------------------------------- loop functions
     def post_step(self, tick: int) -> None:
