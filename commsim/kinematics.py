@@ -14,9 +14,10 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
-from .spatial import robot_grid
+from .spatial import box_range, near_robots, robot_grid
 
 TICKS_PER_SECOND = 25
 DT = 1.0 / TICKS_PER_SECOND
@@ -90,37 +91,24 @@ def resolve_contacts(pos, frozen, radius, ox, oy, oc, osn, gx0, gy0, gnx, gny, g
     """
     n = pos.shape[0]
     brute = n <= 48
+    cell = 2.2 * radius
+    x0, y0, nx, ny, start, order = 0.0, 0.0, 0, 0, np.zeros(1, np.int64), np.zeros(1, np.int64)
     if not brute:
-        x0, y0, nx, ny, start, order = robot_grid(pos, 2.2 * radius)
+        x0, y0, nx, ny, start, order = robot_grid(pos, cell)
+    neigh = np.empty(n, dtype=np.int64)
     for _ in range(iterations):
-        # robot-robot
+        # robot-robot (every pair in neighbouring cells; _separate tests the distance)
         for a in range(n):
-            if brute:
-                for b in range(a + 1, n):
-                    _separate(pos, frozen, a, b, radius)
-            else:
-                ci = int((pos[a, 0] - x0) / (2.2 * radius))
-                cj = int((pos[a, 1] - y0) / (2.2 * radius))
-                for dj in range(-1, 2):
-                    for di in range(-1, 2):
-                        i, j = ci + di, cj + dj
-                        if i < 0 or j < 0 or i >= nx or j >= ny:
-                            continue
-                        c = j * nx + i
-                        for q in range(start[c], start[c + 1]):
-                            b = order[q]
-                            if b > a:
-                                _separate(pos, frozen, a, b, radius)
+            nn = near_robots(pos, a, np.inf, brute, x0, y0, nx, ny, cell, start, order, neigh)
+            for q in range(nn):
+                if neigh[q] > a:
+                    _separate(pos, frozen, a, neigh[q], radius)
         # robot-box (last, so obstacles win over robot pushes)
         for a in range(n):
             if frozen[a]:
                 continue
-            i = int(math.floor((pos[a, 0] - gx0) / gcell))
-            j = int(math.floor((pos[a, 1] - gy0) / gcell))
-            if i < 0 or j < 0 or i >= gnx or j >= gny:
-                continue
-            c = j * gnx + i
-            for q in range(gstart[c], gstart[c + 1]):
+            lo, hi = box_range(pos[a, 0], pos[a, 1], gx0, gy0, gnx, gny, gcell, gstart)
+            for q in range(lo, hi):
                 k = gitems[q]
                 mx, my = _push_out_of_box(pos[a, 0], pos[a, 1], ox[k], oy[k], oc[k], osn[k],
                                           half, radius)
@@ -163,12 +151,8 @@ def max_penetration(pos, radius, ox, oy, oc, osn, gx0, gy0, gnx, gny, gcell, gst
     """Largest overlap depth of any robot with a box (m)."""
     worst = 0.0
     for a in range(pos.shape[0]):
-        i = int(math.floor((pos[a, 0] - gx0) / gcell))
-        j = int(math.floor((pos[a, 1] - gy0) / gcell))
-        if i < 0 or j < 0 or i >= gnx or j >= gny:
-            continue
-        c = j * gnx + i
-        for q in range(gstart[c], gstart[c + 1]):
+        lo, hi = box_range(pos[a, 0], pos[a, 1], gx0, gy0, gnx, gny, gcell, gstart)
+        for q in range(lo, hi):
             k = gitems[q]
             mx, my = _push_out_of_box(pos[a, 0], pos[a, 1], ox[k], oy[k], oc[k], osn[k],
                                       half, radius)

@@ -15,7 +15,7 @@ import numpy as np
 from numba import njit
 
 from .kinematics import ROBOT_RADIUS
-from .spatial import ROBOT_CELL, robot_grid
+from .spatial import ROBOT_CELL, box_range, near_robots, robot_grid
 
 N_SENSORS = 12
 RAY_START = 0.026
@@ -70,44 +70,15 @@ def sense(pos, yaw, ray_length, out, ox, oy, oc, osn, gx0, gy0, gnx, gny, gcell,
     out[:, :] = 0.0
     reach = RAY_START + ray_length
     brute = n <= 48
+    x0, y0, nx, ny, start, order = 0.0, 0.0, 0, 0, np.zeros(1, np.int64), np.zeros(1, np.int64)
     if not brute:
         x0, y0, nx, ny, start, order = robot_grid(pos, ROBOT_CELL)
     neigh = np.empty(n, dtype=np.int64)
     lim2 = (reach + ROBOT_RADIUS) ** 2
     for a in range(n):
         px, py = pos[a, 0], pos[a, 1]
-        # nearby robots
-        nn = 0
-        if brute:
-            for b in range(n):
-                if b != a:
-                    ddx, ddy = pos[b, 0] - px, pos[b, 1] - py
-                    if ddx * ddx + ddy * ddy < lim2:
-                        neigh[nn] = b
-                        nn += 1
-        else:
-            ci = int((px - x0) / ROBOT_CELL)
-            cj = int((py - y0) / ROBOT_CELL)
-            for dj in range(-1, 2):
-                for di in range(-1, 2):
-                    i, j = ci + di, cj + dj
-                    if i < 0 or j < 0 or i >= nx or j >= ny:
-                        continue
-                    c = j * nx + i
-                    for q in range(start[c], start[c + 1]):
-                        b = order[q]
-                        if b != a:
-                            ddx, ddy = pos[b, 0] - px, pos[b, 1] - py
-                            if ddx * ddx + ddy * ddy < lim2:
-                                neigh[nn] = b
-                                nn += 1
-        # nearby obstacles
-        gi = int(math.floor((px - gx0) / gcell))
-        gj = int(math.floor((py - gy0) / gcell))
-        o0, o1 = 0, 0
-        if 0 <= gi < gnx and 0 <= gj < gny:
-            c = gj * gnx + gi
-            o0, o1 = gstart[c], gstart[c + 1]
+        nn = near_robots(pos, a, lim2, brute, x0, y0, nx, ny, ROBOT_CELL, start, order, neigh)
+        o0, o1 = box_range(px, py, gx0, gy0, gnx, gny, gcell, gstart)
         if nn == 0 and o0 == o1:
             continue
         for k in range(N_SENSORS):

@@ -99,3 +99,49 @@ def robot_grid(pos, cell):
         order[fill[cells[k]]] = k
         fill[cells[k]] += 1
     return x0, y0, nx, ny, start, order
+
+
+@njit(cache=True)
+def box_range(x, y, gx0, gy0, gnx, gny, gcell, gstart):
+    """Slice (lo, hi) of the obstacle grid's items listed for the cell holding (x, y)."""
+    i = int(np.floor((x - gx0) / gcell))
+    j = int(np.floor((y - gy0) / gcell))
+    if i < 0 or j < 0 or i >= gnx or j >= gny:
+        return 0, 0
+    c = j * gnx + i
+    return gstart[c], gstart[c + 1]
+
+
+@njit(cache=True)
+def near_robots(pos, a, lim2, brute, x0, y0, nx, ny, cell, start, order, out):
+    """Fill ``out`` with the robots b != a closer than sqrt(lim2) to robot ``a``.
+
+    ``brute`` scans every robot; otherwise the 3 x 3 cells of the robot grid around ``a``
+    (from :func:`robot_grid` with side ``cell``) are scanned. Returns the count.
+    """
+    n = 0
+    px, py = pos[a, 0], pos[a, 1]
+    if brute:
+        for b in range(pos.shape[0]):
+            if b != a:
+                dx, dy = pos[b, 0] - px, pos[b, 1] - py
+                if dx * dx + dy * dy < lim2:
+                    out[n] = b
+                    n += 1
+        return n
+    ci = int((px - x0) / cell)
+    cj = int((py - y0) / cell)
+    for dj in range(-1, 2):
+        for di in range(-1, 2):
+            i, j = ci + di, cj + dj
+            if i < 0 or j < 0 or i >= nx or j >= ny:
+                continue
+            c = j * nx + i
+            for q in range(start[c], start[c + 1]):
+                b = order[q]
+                if b != a:
+                    dx, dy = pos[b, 0] - px, pos[b, 1] - py
+                    if dx * dx + dy * dy < lim2:
+                        out[n] = b
+                        n += 1
+    return n
