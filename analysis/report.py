@@ -403,12 +403,18 @@ def write_report(results: ResultSet, out: str | Path, title: str = "commsim repo
     Path
         The report directory.
     """
+    analysis = analysis or analyse(results, reference, compare)
+    return write_document(out, title, lambda fig_dir: build_blocks(analysis, fig_dir, title))
+
+
+def write_document(out: str | Path, title: str, build) -> Path:
+    """Build blocks with ``build(fig_dir)`` and write them as ``report.md`` and
+    ``report.html`` into ``out``, which is replaced as a whole only once all is written."""
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    analysis = analysis or analyse(results, reference, compare)
     tmp = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.tmp."))
     try:
-        blocks = build_blocks(analysis, tmp / "figures", title)
+        blocks = build(tmp / "figures")
         (tmp / "report.md").write_text(to_markdown(blocks), encoding="utf-8")
         (tmp / "report.html").write_text(to_html(blocks, title), encoding="utf-8")
         _replace_dir(tmp, out)

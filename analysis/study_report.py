@@ -8,8 +8,6 @@ from :mod:`analysis.findings` and quotes a row of the table printed beneath it.
 
 from __future__ import annotations
 
-import shutil
-import tempfile
 from pathlib import Path
 
 import matplotlib.pyplot as plt
@@ -17,9 +15,9 @@ import pandas as pd
 import seaborn as sns
 
 from . import figures
-from .document import Figure, Heading, Table, Text, to_html, to_markdown
+from .document import Figure, Heading, Table, Text
 from .findings import Findings, degradation, failure_effects, fmt, fmt_p, scaling
-from .report import _replace_dir, analyse, build_blocks
+from .report import analyse, build_blocks, write_document
 from .results import ResultSet, approach_label, approach_order
 
 STUDY_KIND = {"loss": "network.loss", "latency": "network.latency", "bottleneck": "robots",
@@ -143,15 +141,6 @@ def build_study_blocks(results: ResultSet, study: str, fig_dir: Path, title: str
 def write_study_report(results: ResultSet, study: str, out: str | Path,
                        title: str | None = None) -> Path:
     """Write ``report.md``, ``report.html`` and ``figures/`` for a study, atomically."""
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
     title = title or f"commsim study: {study}"
-    tmp = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.tmp."))
-    try:
-        blocks = build_study_blocks(results, study, tmp / "figures", title)
-        (tmp / "report.md").write_text(to_markdown(blocks), encoding="utf-8")
-        (tmp / "report.html").write_text(to_html(blocks, title), encoding="utf-8")
-        _replace_dir(tmp, out)
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
-    return out
+    return write_document(out, title,
+                          lambda fig_dir: build_study_blocks(results, study, fig_dir, title))
