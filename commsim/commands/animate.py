@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 
 from ..errors import ConfigError
-from .plot_topology import add_scenario_flags, check_out
+from .plot_topology import check_out
+from .run import add_scenario_flags
 
 MAX_FPS = 50
 

@@ -6,24 +6,10 @@ import argparse
 from pathlib import Path
 
 from ..errors import ConfigError
+from .run import add_scenario_flags
 
 NEVER = 10**12
 """A stride no run reaches: only the chosen ticks are stored."""
-
-
-def add_scenario_flags(p: argparse.ArgumentParser) -> None:
-    """The scenario flags of ``commsim run`` (read by ``run.scenario_from_args``)."""
-    p.add_argument("scenario", nargs="?", help="scenario TOML file (optional)")
-    p.add_argument("--approach", help="approach name (see `commsim run --list`)")
-    p.add_argument("--robots", type=int)
-    p.add_argument("--obstacles", type=int)
-    p.add_argument("--seed", type=int)
-    p.add_argument("--layout", help="obstacle layout CSV (x, y, qw, qx, qy, qz; no header)")
-    p.add_argument("--failures", type=int, help="ground robots that fail at step 500")
-    p.add_argument("--max-ticks", type=int, help="recorded steps before the trial is cut")
-    p.add_argument("--field", type=float, nargs=2, metavar=("W", "H"), help="field size (m)")
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                   help="any scenario field, dotted for tables (e.g. network.loss=0.1)")
 
 
 def add_parser(sub) -> argparse.ArgumentParser:

@@ -12,6 +12,16 @@ def add_parser(sub) -> argparse.ArgumentParser:
     """Register the ``run`` subcommand."""
     p = sub.add_parser("run", help="run one trial and show its metrics",
                        description="Run one trial. Flags override the scenario file.")
+    add_scenario_flags(p)
+    p.add_argument("--json", action="store_true", help="print exactly one JSON object")
+    p.add_argument("--out", help="write summary.json, cell_time.csv and alpha.csv here")
+    p.add_argument("--list", action="store_true", help="list the approaches and exit")
+    return p
+
+
+def add_scenario_flags(p: argparse.ArgumentParser) -> None:
+    """The scenario flags (read by :func:`scenario_from_args`), shared by the commands
+    that run one trial."""
     p.add_argument("scenario", nargs="?", help="scenario TOML file (optional)")
     p.add_argument("--approach", help="approach name (see `commsim run --list`)")
     p.add_argument("--robots", type=int)
@@ -19,14 +29,10 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int)
     p.add_argument("--layout", help="obstacle layout CSV (x, y, qw, qx, qy, qz; no header)")
     p.add_argument("--failures", type=int, help="ground robots that fail at step 500")
-    p.add_argument("--max-ticks", type=int)
+    p.add_argument("--max-ticks", type=int, help="recorded steps before the trial is cut")
     p.add_argument("--field", type=float, nargs=2, metavar=("W", "H"), help="field size (m)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="any scenario field, dotted for tables (e.g. network.loss=0.1)")
-    p.add_argument("--json", action="store_true", help="print exactly one JSON object")
-    p.add_argument("--out", help="write summary.json, cell_time.csv and alpha.csv here")
-    p.add_argument("--list", action="store_true", help="list the approaches and exit")
-    return p
 
 
 def parse_value(text: str):
