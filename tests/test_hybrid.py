@@ -44,8 +44,10 @@ def test_formation_is_built_in_the_warm_up_one_robot_per_column():
     assert cols.tolist() == list(range(8, 16))  # reference 5.3.3
 
 
-def test_no_obstacle_sweep_covers_everything():
-    s = run_trial(scenario(seed=2, obstacles=0)).summary
+def test_no_obstacle_sweep_covers_everything_and_keeps_the_caterpillar():
+    sim = Simulation(scenario(seed=2, obstacles=0))
+    sim.observers.append(lambda s: s.approach.sons.check_invariants())  # every tick
+    s = sim.run().summary
     assert s["alpha"] == 100.0 and s["T"] == 4101
     assert s["fallback_robots"] == 0 and s["slot_error_mean_m"] < 0.05
 
