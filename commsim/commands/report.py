@@ -44,7 +44,7 @@ def scenario_defaults(manifest: dict, keys) -> dict:
 def load_results(results_dir: str | Path):
     """A :class:`analysis.results.ResultSet` from a results folder; ConfigError if empty."""
     from analysis.reference import load_reference, reference_keys
-    from analysis.results import ResultSet, thin_alpha
+    from analysis.results import ResultSet
 
     from ..store import load_alpha, load_manifest, load_summaries
 
@@ -57,7 +57,7 @@ def load_results(results_dir: str | Path):
         raise ConfigError("RESULTS_DIR", f"{root} holds no trials yet")
     keys = [k for k in manifest.get("condition_keys", []) if k != "approach"]
     defaults = scenario_defaults(manifest, [*keys, *reference_keys(load_reference())])
-    alpha = thin_alpha(load_alpha(root, conditions=False))
+    alpha = load_alpha(root, conditions=False, every=25)  # thinned as it is read
     return ResultSet(summaries, alpha, source=str(root), defaults=defaults,
                      condition_columns=keys)
 

@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from ..errors import ConfigError
+from .report import load_results
 
 
 def studies_dir() -> Path:
@@ -50,10 +51,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
 def main(args) -> int:
     """Run the study, then write ``<out>/report``."""
-    from analysis.results import ResultSet
     from analysis.study_report import write_study_report
 
-    from ..store import load_summaries
     from ..sweep import SweepConfig, load_sweep_config, run_sweep
 
     studies = study_list()
@@ -78,7 +77,7 @@ def main(args) -> int:
     config = SweepConfig.from_dict(data)
     out = run_sweep(config, workers=args.workers, scheduler=args.scheduler,
                     resume=args.resume, progress=not args.no_progress)
-    results = ResultSet(load_summaries(out), source=str(out))
+    results = load_results(out)
     report = write_study_report(results, args.name, Path(out) / "report")
     print(f"report: {report / 'report.html'} (and report.md)")
     return 0
