@@ -33,21 +33,26 @@ from topologies.star import Star
 
 from .boundary import reflect
 from .formation import (
+    ADJUST_PX,
     CENTRALIZED_SLOTS_PX_8,
     FRONT_WINDOW_CENTRALIZED,
     LED_Z,
     LOST_TICKS,
     REAR_WINDOW_CENTRALIZED,
+    ROBOT_DEADBAND_PX,
+    SLOT_SPACING,
     TRAFFIC_PX_CENTRALIZED,
     WARMUP_TICKS,
     FormationBoundary,
     FormationRules,
     SlotDriver,
+    assign_by_columns,
     brain_start,
+    formation_slots_px,
     formation_width,
     led_lines,
-    line_abreast_px,
     parse_orders,
+    rank_sizes,
     start_box,
     sweep_for,
 )
@@ -65,7 +70,8 @@ UAV_YAW = math.pi / 2
 RADIO_RANGE = 10_000.0
 """Radio range of the UAV and the robots (reference 4.1, 6)."""
 START_BAND = (0.5, 0.0)
-"""Robots start 0-0.5 m south of the field: y in [-2.5, -2.0] (reference 5.4)."""
+"""Robots start 0-0.5 m south of the field: y in [-2.5, -2.0] (reference 5.4); a
+formation of several ranks deepens the band by one cell per rear rank."""
 MIN_OBSTACLE = 0.10
 MIN_ROBOT = 0.10
 """Start spacing from obstacle centres and other robots (reference 5.3.1)."""
@@ -79,11 +85,22 @@ AFTER_HUB_LOSS = ("fixed", "stagnation")
 def border_window(window: tuple[float, float], z: float) -> tuple[float, float]:
     """A border window (image u) rescaled to the same ground distances at altitude ``z``.
 
-    The original did this from the hybrid to the centralized camera (reference 5.4); the
-    pixel deadbands and thresholds it left unchanged, so they are unchanged here too.
+    The original did this from the hybrid to the centralized camera (reference 5.4). The
+    pixel deadbands and thresholds get the same treatment (:func:`ground_px`).
     """
     ratio = (UAV_Z - HIGH_CAMERA.mount - LED_Z) / (z - HIGH_CAMERA.mount - LED_Z)
     return tuple(IMAGE_HALF_U + (u - IMAGE_HALF_U) * ratio for u in window)
+
+
+def ground_px(px: float, z: float) -> float:
+    """A pixel threshold at altitude ``z`` covering the same ground distance as at 3 m.
+
+    Unchanged at 3 m (the 8-robot study); a UAV raised k times sees k times more ground
+    per pixel, so the threshold shrinks about k times (2 px -> 0.25 px at 24 m).
+    """
+    if z == UAV_Z:
+        return px
+    return px * HIGH_CAMERA.metres_per_pixel(UAV_Z) / HIGH_CAMERA.metres_per_pixel(z)
 
 
 @register
@@ -114,7 +131,9 @@ class CentralizedFormation(Approach):
         front, rear = (border_window(w, self.uav_z)
                        for w in (FRONT_WINDOW_CENTRALIZED, REAR_WINDOW_CENTRALIZED))
         self.sweep, self.lanes, self.width = sweep_for(n, sim.field, front, rear)
-        box = start_box(sim.field, self.lanes[0], self.width, START_BAND)
+        self.ranks = len(rank_sizes(n, sim.field.width))
+        band = (START_BAND[0] + (self.ranks - 1) * SLOT_SPACING, START_BAND[1])
+        box = start_box(sim.field, self.lanes[0], self.width, band)
         robots = scatter(n, sim.rngs["placement"], box, sim.layout.xy, MIN_OBSTACLE,
                          MIN_ROBOT, centre_disc=False)
         ux, uy = brain_start(sim.field, self.lanes)
@@ -145,9 +164,12 @@ class CentralizedFormation(Approach):
             sim.radio_ranges[node] = RADIO_RANGE
         self.mpp = self.camera.metres_per_pixel(self.uav_z)
         table = CENTRALIZED_SLOTS_PX_8 if self.opts["original_slots"] else None
-        self.slots_px = line_abreast_px(n, sim.field.width, self.mpp, table)
+        self.slots_px = formation_slots_px(n, sim.field.width, self.mpp, table)
+        """(n, 2) body (x, y) pixels of the slots in branch order (several ranks: x < 0)."""
         self.leds = led_lines(sim.field)
-        self.driver = SlotDriver(traffic_px=TRAFFIC_PX_CENTRALIZED)
+        z = self.uav_z
+        self.driver = SlotDriver(ground_px(ROBOT_DEADBAND_PX, z), ground_px(ADJUST_PX, z),
+                                 ground_px(TRAFFIC_PX_CENTRALIZED, z))
         obstacles = sim.world.obstacles if self.opts["occlusion"] else None
         self.detector = TagDetector(self.camera, 1, n, obstacles, corners=True)
         self.last_cmd = (0.0, 0.0)
@@ -164,7 +186,7 @@ class CentralizedFormation(Approach):
         self.last_px = [(0.0, 0.0)] * n
         self.last_rel = [0.0] * n
         self.recruited_at = [-10 ** 9] * n
-        self.slot_by = self.slots_px.tolist()
+        self.slot_xy = [(x, y) for x, y in self.slots_px.tolist()]
         self.drive_ticks = 0
         self.planned_end: int | None = None
         # robot state
@@ -217,7 +239,15 @@ class CentralizedFormation(Approach):
         self._drive(seen, px)
 
     def _assign(self, acks: list[int]) -> None:
-        """Slots for new children: branch order, each the nearest new child (reference 5.3.2)."""
+        """Slots for new children: branch order, each the nearest new child (reference 5.3.2).
+
+        A formation of several ranks matches columns in lateral order instead
+        (:func:`behaviors.formation.assign_by_columns`), or, when fewer robots ack than
+        slots are free (late joiners), gives each its nearest free slot.
+        """
+        if self.ranks > 1:
+            self._assign_ranks(acks)
+            return
         taken = set(self.slot_of)
         left = list(acks)
         for s in range(self.n):
@@ -225,9 +255,29 @@ class CentralizedFormation(Approach):
                 break
             if s in taken:
                 continue
-            target = self.slot_by[s]
-            d2 = [self.last_px[k][0] ** 2 + (self.last_px[k][1] - target) ** 2 for k in left]
+            tx, ty = self.slot_xy[s]
+            d2 = [(self.last_px[k][0] - tx) ** 2 + (self.last_px[k][1] - ty) ** 2
+                  for k in left]
             k = left.pop(d2.index(min(d2)))
+            self.slot_of[k] = s
+            self.unseen[k] = 0
+
+    def _assign_ranks(self, acks: list[int]) -> None:
+        taken = set(self.slot_of)
+        free = [s for s in range(self.n) if s not in taken]
+        slot_xy, last_px = self.slot_xy, self.last_px
+        if len(acks) == len(free):
+            picks = assign_by_columns([slot_xy[s] for s in free], [last_px[k] for k in acks])
+            pairs = [(k, free[i]) for k, i in zip(acks, picks, strict=True)]
+        else:
+            pairs = []
+            for k in sorted(acks, key=lambda k: last_px[k][1]):
+                if not free:
+                    break
+                x, y = last_px[k]
+                d2 = [(slot_xy[s][0] - x) ** 2 + (slot_xy[s][1] - y) ** 2 for s in free]
+                pairs.append((k, free.pop(d2.index(min(d2)))))
+        for k, s in pairs:
             self.slot_of[k] = s
             self.unseen[k] = 0
 
@@ -256,7 +306,7 @@ class CentralizedFormation(Approach):
         children = [k for k in range(self.n) if slot_of[k] >= 0]
         if not children:
             return
-        slots = [(0.0, self.slot_by[slot_of[k]]) for k in children]
+        slots = [self.slot_xy[slot_of[k]] for k in children]
         vectors, nudges, _ = self.driver.drive_lists(
             [self.last_px[k] for k in children], [self.last_rel[k] for k in children], slots,
             sweep.direction, nudges=not sweep.shifting)
@@ -360,11 +410,18 @@ class CentralizedFormation(Approach):
             u = sim.world.uavs
             ux, uy, yaw = float(u.pos[0, 0]), float(u.pos[0, 1]), float(u.yaw[0])
             c, s = math.cos(yaw), math.sin(yaw)
-            pos, mpp, slot_by, hypot = r.pos.tolist(), self.mpp, self.slot_by, math.hypot
+            pos, mpp, slot_xy, hypot = r.pos.tolist(), self.mpp, self.slot_xy, math.hypot
             errs = self.slot_errors
-            for k in connected:
-                by = slot_by[slot_of[k]] * mpp
-                errs.append(hypot(pos[k][0] - (ux - s * by), pos[k][1] - (uy + c * by)))
+            if self.ranks == 1:  # every slot at body x = 0
+                for k in connected:
+                    by = slot_xy[slot_of[k]][1] * mpp
+                    errs.append(hypot(pos[k][0] - (ux - s * by), pos[k][1] - (uy + c * by)))
+            else:
+                for k in connected:
+                    bx, by = slot_xy[slot_of[k]]
+                    bx, by = bx * mpp, by * mpp
+                    errs.append(hypot(pos[k][0] - (ux + c * bx - s * by),
+                                      pos[k][1] - (uy + s * bx + c * by)))
 
     def finished(self, step: int) -> bool:
         """The brain's last pass is over; after a hub loss, see ``after_hub_loss``."""

@@ -235,6 +235,79 @@ def line_abreast_px(n: int, field_width: float, metres_per_px: float,
     return line_abreast_offsets(n, spacing) / metres_per_px
 
 
+def columns_across(field_width: float, spacing: float = SLOT_SPACING) -> int:
+    """Slots of one cell that fit side by side across the field: floor(width / cell).
+
+    Examples
+    --------
+    >>> columns_across(4.0), columns_across(11.5), columns_across(32.0)
+    (16, 46, 128)
+    """
+    return max(1, math.floor(field_width / spacing + 1e-9))
+
+
+def rank_sizes(n: int, field_width: float, spacing: float = SLOT_SPACING) -> list[int]:
+    """Robots in each rank (row of line abreast) of an ``n``-robot formation, front first.
+
+    One rank while the line abreast fits the field (n x cell <= width). Beyond, the line
+    would have to squeeze below one cell, so the formation becomes several ranks one
+    cell apart along the travel direction: every rank but the last holds one robot per
+    column across the whole field width, the last holds the rest (reference 9, derived).
+
+    Examples
+    --------
+    >>> rank_sizes(8, 4.0), rank_sizes(16, 4.0), rank_sizes(40, 4.0)
+    ([8], [16], [16, 16, 8])
+    >>> rank_sizes(64, 11.5), rank_sizes(512, 32.0)
+    ([46, 18], [128, 128, 128, 128])
+    """
+    cols = columns_across(field_width, spacing)
+    if n <= cols:
+        return [n]
+    full, rest = divmod(n, cols)
+    return [cols] * full + ([rest] if rest else [])
+
+
+def formation_slots_px(n: int, field_width: float, metres_per_px: float,
+                       original_8: tuple[float, ...] | None = CENTRALIZED_SLOTS_PX_8,
+                       rank_gap: float = SLOT_SPACING) -> np.ndarray:
+    """(n, 2) body (x, y) slot offsets (px) of an ``n``-robot formation, in branch order.
+
+    A single rank is :func:`line_abreast_px` at body x = 0 (so 8 robots on the 4 m field
+    keep the gene's table). Several ranks (:func:`rank_sizes`): the front rank is a line
+    abreast of one robot per column across the field, at body x = 0; rank r sits
+    ``r x rank_gap`` behind it along body -x (the first pass's travel is body +x, and a
+    multi-rank formation is as wide as the field, so it makes a single pass and never
+    reverses). A partial last rank of m robots takes m columns spread evenly across the
+    field (column floor((i + 1/2) C / m) of C), so that slots are about as dense
+    everywhere as the robots scattered in the start band, and the nearest-first
+    assignment does not send robots across the field. Slots are ordered front rank
+    first, each rank in gene order (inside out, + before -).
+
+    Examples
+    --------
+    >>> formation_slots_px(8, 4.0, 0.014845)[:2].tolist()
+    [[0.0, 9.0], [0.0, -9.0]]
+    >>> xy = formation_slots_px(40, 4.0, 0.25)
+    >>> xy.shape, sorted(set(xy[:, 0].tolist()))
+    ((40, 2), [-2.0, -1.0, 0.0])
+    """
+    sizes = rank_sizes(n, field_width)
+    if len(sizes) == 1:
+        by = line_abreast_px(n, field_width, metres_per_px, original_8)
+        return np.column_stack([np.zeros_like(by), by])
+    cols = sizes[0]
+    spacing = field_width / cols
+    half = (cols - 1) / 2
+    rows = []
+    for r, m in enumerate(sizes):
+        picked = range(cols) if m == cols else (math.floor((i + 0.5) * cols / m)
+                                                for i in range(m))
+        offs = sorted(((j - half) * spacing for j in picked), key=lambda o: (abs(o), -o))
+        rows += [(-r * rank_gap / metres_per_px, o / metres_per_px) for o in offs]
+    return np.array(rows, dtype=float)
+
+
 def slot_world(ux: float, uy: float, uyaw: float, slots_px: np.ndarray,
                metres_per_px: float, slots_bx_px: np.ndarray | None = None) -> np.ndarray:
     """World positions (k, 2) of slots given as body offsets (px) of a parent at a pose."""
@@ -261,6 +334,40 @@ def assign_nearest_first(slots_xy: np.ndarray, robots_xy: np.ndarray,
             break
         d2 = ((robots_xy[left] - slots_xy[s]) ** 2).sum(axis=1)
         out[s] = left.pop(int(np.argmin(d2)))
+    return out
+
+
+def assign_by_columns(slots_px, robots_px) -> list[int]:
+    """Slot of each robot for as many robots as slots: columns matched in lateral order.
+
+    Slots and robots are given as body (x, y) pixels. Robots sorted by body y take the
+    slots sorted by body y, a column (slots of equal body y, one per rank) at a time, and
+    within a column the robot furthest along body +x takes the front rank. In one
+    dimension the order-preserving matching minimises the total lateral travel, and no
+    robot is left to cross the field to the last free slot, as the gene's nearest-first
+    rule does with hundreds of robots (a scaling choice; the reference has 8). O(n log n).
+
+    Examples
+    --------
+    >>> assign_by_columns([(0, 1), (-1, 1), (0, -1)], [(0.0, -2.0), (0.5, 0.5), (-3.0, 3.0)])
+    [2, 0, 1]
+    """
+    slots, robots = _rows(slots_px), _rows(robots_px)
+    if len(slots) != len(robots):
+        raise ValueError(f"{len(robots)} robots for {len(slots)} slots")
+    s_order = sorted(range(len(slots)), key=lambda i: (slots[i][1], -slots[i][0]))
+    r_order = sorted(range(len(robots)), key=lambda k: robots[k][1])
+    out = [-1] * len(robots)
+    i = 0
+    while i < len(s_order):
+        j = i
+        while j < len(s_order) and slots[s_order[j]][1] == slots[s_order[i]][1]:
+            j += 1
+        column = sorted(s_order[i:j], key=lambda s: -slots[s][0])
+        group = sorted(r_order[i:j], key=lambda k: -robots[k][0])
+        for s, k in zip(column, group, strict=True):
+            out[k] = s
+        i = j
     return out
 
 

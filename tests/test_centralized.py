@@ -95,6 +95,47 @@ def test_hub_sends_one_drive_per_child_per_tick():
     assert sim.network.sent_by_kind["recruit"] == 8 and sim.network.sent_by_kind["ack"] == 8
 
 
+def test_hub_sends_one_drive_per_child_per_tick_at_64_robots():
+    """The bottleneck study's 64-robot field: two ranks, still one drive per child."""
+    sim = Simulation(scenario(seed=6, robots=64, obstacles=827, field_width=11.5,
+                              field_height=11.5, max_ticks=20))
+    per_tick = []
+    last = [0]
+
+    def count(s):
+        now = s.network.sent_by_kind.get("drive", 0)
+        per_tick.append(now - last[0])
+        last[0] = now
+
+    sim.observers.append(count)
+    s = sim.run().summary
+    assert sim.approach.ranks == 2
+    assert per_tick[:2] == [0, 0]
+    assert set(per_tick[2:]) == {64}
+    assert s["drive_msgs"] == 64 * (s["ticks"] - 2) == 64 * s["drive_ticks"]
+    assert sorted(sim.approach.slot_of) == list(range(64))
+
+
+def test_golden_eight_robot_summary():
+    """Seed 1 of the study's condition, to the last bit (guards the speed work)."""
+    s = run_trial(scenario(seed=1)).summary
+    assert (s["alpha"], s["rho"], s["T"], s["msgs_sent"]) == (100.0, -5.794326427635917,
+                                                               4101, 47295)
+    assert (s["drive_msgs"], s["slot_error_mean"]) == (40792, 0.03406407668810819)
+
+
+def test_pixel_thresholds_keep_their_ground_distance_when_the_uav_is_raised():
+    app = Simulation(scenario(seed=1, max_ticks=1)).approach
+    d = app.driver
+    assert (d.deadband_px, d.adjust_px, d.traffic_px) == (2.0, 5.0, 5.7)  # 3 m: unchanged
+    app = Simulation(scenario(seed=1, robots=512, obstacles=0, field_width=32.0,
+                              field_height=32.0, max_ticks=1)).approach
+    assert app.uav_z == pytest.approx(24.0) and app.ranks == 4
+    assert app.driver.deadband_px * app.mpp == pytest.approx(2.0 * 0.014845, rel=1e-3)
+    assert app.driver.traffic_px * app.mpp == pytest.approx(5.7 * 0.014845, rel=1e-3)
+    assert app.driver.adjust_px * app.mpp == pytest.approx(5.0 * 0.014845, rel=1e-3)
+
+
 def test_failed_robots_stay_children_and_keep_their_slots_empty():
     sim = Simulation(scenario(seed=7, max_ticks=800, faults={"ground": 2}))
     s = sim.run().summary

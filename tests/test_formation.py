@@ -15,15 +15,18 @@ from behaviors.formation import (
     FormationRules,
     Orders,
     SlotDriver,
+    assign_by_columns,
     assign_nearest_first,
     border_seen,
     brain_start,
+    formation_slots_px,
     formation_width,
     lane_centres,
     led_lines,
     led_u,
     line_abreast_px,
     parse_orders,
+    rank_sizes,
     shift_ticks,
     slot_world,
     start_box,
@@ -94,6 +97,67 @@ def test_assign_nearest_first_in_branch_order():
     robots = np.array([[0.19, 0.0], [0.05, 0.0], [0.01, 0.0]])
     # slot 0 takes robot 2 (nearest), slot 1 then robot 1, slot 2 robot 0
     assert assign_nearest_first(slots, robots) == {0: 2, 1: 1, 2: 0}
+
+
+@pytest.mark.parametrize("n, side, sizes", [
+    (512, 32.0, [128, 128, 128, 128]), (64, 11.5, [46, 18]), (128, 16.0, [64, 64]),
+    (256, 22.75, [91, 91, 74]), (32, 8.0, [32]), (17, 4.0, [16, 1])])
+def test_multi_rank_slots_cover_every_column_once_per_rank(n, side, sizes):
+    """A line that does not fit the field becomes ranks one cell apart (bottleneck fields)."""
+    fld = Field(side, side)
+    assert rank_sizes(n, side) == sizes
+    lanes = lane_centres(n, fld)
+    assert len(lanes) == 1 and lanes[0] == 0.0  # as wide as the field: a single pass
+    mpp = HIGH_CAMERA.metres_per_pixel(3.0 * side / 4.0)
+    px = formation_slots_px(n, side, mpp)
+    assert px.shape == (n, 2)
+    xy = slot_world(0.0, 0.0, YAW, px[:, 1], mpp, slots_bx_px=px[:, 0])
+    # ranks one cell apart behind the brain (south: body -x is south at yaw 90 deg)
+    ranks = sorted(set(np.round(xy[:, 1], 9).tolist()), reverse=True)
+    assert ranks == pytest.approx([-0.25 * r for r in range(len(sizes))])
+    ncols = fld.shape[1]
+    for r, (y, m) in enumerate(zip(ranks, sizes, strict=True)):
+        in_rank = np.isclose(xy[:, 1], y)
+        cols = columns(xy[in_rank, 0], fld)
+        assert len(cols) == m and len(set(cols)) == m  # one robot per column
+        if m == sizes[0]:
+            assert cols == list(range(ncols))  # a full rank: every column exactly once
+        if r == 0:
+            assert np.flatnonzero(in_rank).tolist() == list(range(m))  # front rank first
+
+
+def test_partial_rank_spreads_over_the_field():
+    px = formation_slots_px(64, 11.5, 0.01)
+    rear = np.sort(px[46:, 1]) * 0.01
+    gaps = np.diff(rear)
+    assert gaps.min() >= 0.5 and gaps.max() <= 0.75  # 18 of 46 columns, evenly spread
+
+
+def test_single_rank_slots_keep_the_gene_table():
+    px = formation_slots_px(8, 4.0, MPP)
+    assert px[:, 0].tolist() == [0.0] * 8
+    assert px[:, 1].tolist() == list(CENTRALIZED_SLOTS_PX_8)
+    assert px[:, 1].tolist() == line_abreast_px(8, 4.0, MPP).tolist()
+    assert formation_slots_px(16, 4.0, MPP)[:, 1].tolist() == \
+        line_abreast_px(16, 4.0, MPP).tolist()
+
+
+def test_assign_by_columns_keeps_lateral_order():
+    rng = np.random.default_rng(3)
+    slots = formation_slots_px(64, 11.5, 0.01)
+    robots = np.column_stack([rng.uniform(-80, -20, 64), rng.uniform(-570, 570, 64)])
+    picks = assign_by_columns(slots, robots)
+    assert sorted(picks) == list(range(64))
+    # order preserving: a robot further along body +y never gets a slot further along -y
+    by_robot_y = np.argsort(robots[:, 1])
+    slot_y = slots[np.array(picks)[by_robot_y], 1]
+    assert (np.diff(slot_y) >= 0).all()
+    # within a column the front rank goes to the robot furthest along body +x
+    for y in set(slots[:, 1].tolist()):
+        ks = [k for k in range(64) if slots[picks[k], 1] == y]
+        if len(ks) == 2:
+            front, rear = sorted(ks, key=lambda k: -slots[picks[k], 0])
+            assert robots[front, 0] > robots[rear, 0]
 
 
 # ------------------------------------------------------------------------ VNS mapping
