@@ -85,6 +85,7 @@ def test_hub_queue_grows_with_n_at_fixed_capacity():
     for n, side in ((8, 4.0), (16, 5.75)):
         s = run_trial(Scenario(approach="centralized_formation", robots=n, seed=1,
                                field_width=side, field_height=side, max_ticks=20,
-                               obstacles=0, network={"capacity_msgs": 4})).summary
+                               obstacles=0,
+                               network={"capacity_msgs": 4, "queue_limit": 100_000})).summary
         peaks.append(s["queue_peak"])
-    assert peaks[1] > peaks[0] > 0
+    assert peaks[1] > 1.5 * peaks[0] > 0
