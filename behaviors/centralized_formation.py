@@ -103,6 +103,21 @@ def ground_px(px: float, z: float) -> float:
     return px * HIGH_CAMERA.metres_per_pixel(UAV_Z) / HIGH_CAMERA.metres_per_pixel(z)
 
 
+def _send_many(net):
+    """``net.send_many``, or one ``send`` each on a stand-in network that lacks it (the
+    direct-delivery network of ``bench/bench_network_trial.py``)."""
+    many = getattr(net, "send_many", None)
+    if many is not None:
+        return many
+
+    def each(sender, receivers, kind, payloads=None, size=16):
+        payloads = [None] * len(receivers) if payloads is None else payloads
+        return sum(net.send(sender, r, kind, p, size)
+                   for r, p in zip(receivers, payloads, strict=True))
+
+    return each
+
+
 @register
 class CentralizedFormation(Approach):
     """Star network, one brain UAV with a global view, robots in a line abreast."""
@@ -160,6 +175,7 @@ class CentralizedFormation(Approach):
         self.nodes = [f"r{k}" for k in range(n)]
         self.star = Star(HUB, self.nodes)
         sim.network.link = self.star.has_link
+        self.send_many = _send_many(sim.network)
         for node in [HUB, *self.nodes]:
             sim.radio_ranges[node] = RADIO_RANGE
         self.mpp = self.camera.metres_per_pixel(self.uav_z)
@@ -311,48 +327,57 @@ class CentralizedFormation(Approach):
             [self.last_px[k] for k in children], [self.last_rel[k] for k in children], slots,
             sweep.direction, nudges=not sweep.shifting)
         self.drive_ticks += 1
-        send = net.send
-        for k, (x, y), nudge in zip(children, vectors, nudges, strict=True):
-            send(HUB, nodes[k], "drive", (x, y))
+        # Every message in the same order as one send each, consecutive runs of one kind
+        # batched: the drives between two nudges go in one send_many call.
+        send_many = self.send_many
+        start = 0
+        for i, nudge in enumerate(nudges):
             if nudge:
-                send(HUB, nodes[k], "adjust_left" if nudge > 0 else "adjust_right")
+                send_many(HUB, [nodes[k] for k in children[start:i + 1]], "drive",
+                          vectors[start:i + 1])
+                net.send(HUB, nodes[children[i]], "adjust_left" if nudge > 0 else "adjust_right")
+                start = i + 1
+        if start < len(children):
+            send_many(HUB, [nodes[k] for k in children[start:]], "drive", vectors[start:])
         is_child = [slot_of[k] >= 0 for k in seen]
         for a, b in self.driver.traffic(seen, px, is_child, sweep.direction):
-            send(HUB, nodes[a], "avoid")
-            send(HUB, nodes[b], "avoid2")
+            net.send(HUB, nodes[a], "avoid")
+            net.send(HUB, nodes[b], "avoid2")
         if sweep.shifting:
-            for k in seen:
-                send(HUB, nodes[k], "normal")
+            send_many(HUB, [nodes[k] for k in seen], "normal")
 
     def _robots(self, tick: int) -> None:
         r = self.sim.world.robots
         net = self.sim.network
         prox = r.prox.tolist()
-        wheels, failed = r.wheels, r.failed
+        failed = r.failed.tolist()
+        wheels = r.wheels.tolist()  # set row by row, written back in one array call
+        inbox, nodes, parents, silent = net.inbox, self.nodes, self.parent, self.silent
+        command = self.rules.command
         for k in range(self.n):
             if failed[k]:
                 continue
-            node = self.nodes[k]
-            msgs = net.inbox(node)
-            parent = self.parent[k]
+            msgs = inbox(nodes[k])
+            parent = parents[k]
             if parent is None:
                 self._unparented(k, tick, msgs)
                 wheels[k] = self.rw.command(k, prox[k]) if self.fallen[k] else STOP
                 continue
             orders = parse_orders(msgs, parent)
-            if any(m.kind == "lost_dismiss" for m in orders.other):
+            if orders.other and any(m.kind == "lost_dismiss" for m in orders.other):
                 self._leave(k)
             elif orders.heard:
-                self.silent[k] = 0
+                silent[k] = 0
             else:
-                self.silent[k] += 1
-                if self.silent[k] >= LOST_TICKS:
-                    net.send(node, parent, "lost_bye")
+                silent[k] += 1
+                if silent[k] >= LOST_TICKS:
+                    net.send(nodes[k], parent, "lost_bye")
                     self._leave(k)
-            if self.parent[k] is None:
+            if parents[k] is None:
                 wheels[k] = self.rw.command(k, prox[k]) if self.fallen[k] else STOP
             else:
-                wheels[k] = self.rules.command(k, tick, prox[k], orders)
+                wheels[k] = command(k, tick, prox[k], orders)
+        r.wheels[:] = wheels
 
     def _unparented(self, k: int, tick: int, msgs) -> None:
         """A robot without a parent acks the first recruit (reference 5.3.2 step 2).

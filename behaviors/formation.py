@@ -444,6 +444,10 @@ def parse_orders(msgs, parent: str | None) -> Orders:
 
     Messages from other senders, and kinds other than the orders, go to ``other``.
     """
+    if len(msgs) == 1 and parent is not None:  # the usual inbox: this tick's drive alone
+        m = msgs[0]
+        if m.kind == "drive" and m.sender == parent:
+            return Orders(m.payload, heard=True)
     o = Orders()
     for m in msgs:
         kind = m.kind
@@ -701,7 +705,10 @@ class SlotDriver:
         """Pairs (A, B): A a child, B another seen robot closer than the traffic distance
         and ahead of A along the travel direction ("avoid" to A, "avoid2" to B).
 
-        Sort and sweep along body x: O(n log n) plus the close pairs.
+        Pairs come in the order of a sort and sweep along body x (A's rank in x, then
+        B's). Up to ``SMALL_N`` robots that sweep runs as it is; beyond, the close pairs
+        come from a grid of traffic-distance cells (:func:`close_pairs`), O(n) for robots
+        that cannot overlap, where the sweep costs O(n x robots in a rank).
         """
         n = len(robots)
         if n < 2:
@@ -710,23 +717,87 @@ class SlotDriver:
         xs = [p[0] for p in _rows(robot_px)]
         ys = [p[1] for p in _rows(robot_px)]
         child = _rows(is_child)
-        order = sorted(range(n), key=xs.__getitem__)
-        d2max = self.traffic_px * self.traffic_px
+        close = _sweep_pairs if n <= SMALL_N else close_pairs
         pairs = []
-        for a_pos, i in enumerate(order):
-            xi, yi = xs[i], ys[i]
-            for j in order[a_pos + 1:]:
-                dx = xs[j] - xi
-                if dx >= self.traffic_px:
-                    break
-                dy = ys[j] - yi
-                if dx == 0.0 or dx * dx + dy * dy >= d2max:
-                    continue
-                # j has the larger body x: it is ahead of i when travelling along +x
-                behind, ahead = (i, j) if direction > 0 else (j, i)
-                if child[behind]:
-                    pairs.append((ids[behind], ids[ahead]))
+        for i, j in close(xs, ys, self.traffic_px):
+            # j has the larger body x: it is ahead of i when travelling along +x
+            behind, ahead = (i, j) if direction > 0 else (j, i)
+            if child[behind]:
+                pairs.append((ids[behind], ids[ahead]))
         return pairs
+
+
+def _sweep_pairs(xs: list[float], ys: list[float], dist: float) -> list[tuple[int, int]]:
+    """:func:`close_pairs` by a sort and sweep along x (cheapest for a few robots)."""
+    order = sorted(range(len(xs)), key=xs.__getitem__)
+    d2max = dist * dist
+    pairs = []
+    for a_pos, i in enumerate(order):
+        xi, yi = xs[i], ys[i]
+        for j in order[a_pos + 1:]:
+            dx = xs[j] - xi
+            if dx >= dist:
+                break
+            dy = ys[j] - yi
+            if dx == 0.0 or dx * dx + dy * dy >= d2max:
+                continue
+            pairs.append((i, j))
+    return pairs
+
+
+def close_pairs(xs, ys, dist: float) -> list[tuple[int, int]]:
+    """Index pairs (i, j) closer than ``dist`` with xs[i] < xs[j] (equal x never pairs).
+
+    Ordered as a stable sort and sweep along x gives them (i's rank in x, then j's), with
+    the same arithmetic, so the pairs are exactly :func:`_sweep_pairs`'s. A grid of cells
+    a little larger than ``dist``: a close pair lies in one cell or in two neighbouring
+    ones, so each robot is compared with the robots of its own cell and of four
+    neighbours (the other four hold the same pairs mirrored). The candidates are found
+    with a sort of the cell keys and binary searches, a fixed number of array calls.
+
+    Examples
+    --------
+    >>> close_pairs([0.0, 1.0, 0.5, 9.0], [0.0, 0.0, 0.5, 0.0], 1.5)
+    [(0, 2), (0, 1), (2, 1)]
+    """
+    x, y = np.asarray(xs, dtype=float), np.asarray(ys, dtype=float)
+    n = len(x)
+    if n < 2:
+        return []
+    inv = 1.0 / (dist * (1.0 + 1e-9))
+    kx, ky = np.floor(x * inv), np.floor(y * inv)
+    kx -= kx.min()
+    ky -= ky.min() - 1.0  # rows 1 .. width - 2: a neighbour key never wraps to another column
+    width = ky.max() + 2.0
+    key = kx * width + ky  # exact integers in float64
+    order = np.argsort(key, kind="stable")
+    sk = key[order]
+    idx = np.arange(n)
+    firsts, seconds = [], []
+    for off in (0.0, width - 1.0, width, width + 1.0, 1.0):  # self, (1, -1), (1, 0), (1, 1), (0, 1)
+        target = sk + off
+        hi = np.searchsorted(sk, target, side="right")
+        lo = idx + 1 if off == 0.0 else np.searchsorted(sk, target, side="left")
+        count = np.maximum(hi - lo, 0)
+        total = int(count.sum())
+        if not total:
+            continue
+        a = np.repeat(idx, count)
+        b = lo[a] + np.arange(total) - np.repeat(np.cumsum(count) - count, count)
+        firsts.append(order[a])
+        seconds.append(order[b])
+    if not firsts:
+        return []
+    i, j = np.concatenate(firsts), np.concatenate(seconds)
+    swap = x[i] > x[j]
+    i, j = np.where(swap, j, i), np.where(swap, i, j)
+    dx, dy = x[j] - x[i], y[j] - y[i]
+    keep = (dx != 0.0) & (dx < dist) & (dx * dx + dy * dy < dist * dist)
+    i, j = i[keep], j[keep]
+    if not len(i):
+        return []
+    rank = np.lexsort((j, x[j], i, x[i]))
+    return list(zip(i[rank].tolist(), j[rank].tolist(), strict=True))
 
 
 # ------------------------------------------------------------------------ brain sweep

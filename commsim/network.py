@@ -30,8 +30,9 @@ from __future__ import annotations
 
 import math
 from collections import Counter, defaultdict, deque
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
+from itertools import repeat
 from operator import attrgetter
 from typing import Any
 
@@ -225,6 +226,98 @@ class Network:
             queues[sender] = deque((msg,))
         return True
 
+    def send_many(self, sender: str, receivers: Iterable[str], kind: str,
+                  payloads: Sequence[Any] | None = None, size: int = 16) -> int:
+        """Send one ``kind`` message from ``sender`` to each of ``receivers``, in order.
+
+        Exactly a :meth:`send` per receiver (the same checks, counters, message order and
+        random draws), in one call: the per-call work (counters, the sender's position,
+        the due-tick bucket) is done once, the per-message checks (dead ends, blackout,
+        link, range) still for every message.
+
+        Parameters
+        ----------
+        sender : str
+            Node id.
+        receivers : iterable of str
+            One message per entry (repeats send repeated messages).
+        kind : str
+            Message type of every message.
+        payloads : sequence, optional
+            One payload per receiver (None: no payload).
+        size : int, optional
+            Bytes of each message.
+
+        Returns
+        -------
+        int
+            How many of the messages were accepted.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from commsim.scenario import NetworkConfig
+        >>> net = Network(NetworkConfig(), np.random.default_rng(0),
+        ...               position=lambda n: (0.0, 0.0), radio_range=lambda n: 1.5)
+        >>> net.deliver(1); net.send_many("u0", ["r0", "r1"], "drive", [(1, 0), (0, 1)])
+        2
+        >>> net.end_tick(1); net.deliver(2); [m.payload for m in net.inbox("r1")]
+        [(0, 1)]
+        """
+        receivers = receivers if isinstance(receivers, list) else list(receivers)
+        n = len(receivers)
+        if payloads is None:
+            payloads = repeat(None, n)
+        elif len(payloads) != n:
+            raise ValueError(f"{len(payloads)} payloads for {n} receivers")
+        if not n:
+            return 0
+        self.sent += n
+        self._sent[sender, kind] += n
+        dead, dark, link, range_check = self.dead, self._dark, self.link, self._range_check
+        geo = self._geometry
+        sender_geo = None
+        tick = self.tick
+        queues = self._queues
+        plain = self._plain and sender not in queues
+        due = tick + self._fixed_latency
+        bucket = None
+        accepted = 0
+        for receiver, payload in zip(receivers, payloads, strict=True):
+            if dead and (sender in dead or receiver in dead):
+                self._refuse(sender, kind, "dead_node")
+                continue
+            if dark and self.is_blacked_out(sender, receiver):
+                self._refuse(sender, kind, "blackout")
+                continue
+            if not link(sender, receiver):
+                self._refuse(sender, kind, "no_link")
+                continue
+            if range_check:
+                if sender_geo is None:
+                    sender_geo = geo.get(sender) or self._locate(sender)
+                    ax, ay, r = sender_geo
+                    r2 = r * r
+                bx, by, _ = geo.get(receiver) or self._locate(receiver)
+                dx, dy = ax - bx, ay - by
+                if dx * dx + dy * dy >= r2:
+                    self._refuse(sender, kind, "out_of_range")
+                    continue
+            accepted += 1
+            if plain:
+                if bucket is None:
+                    bucket = self._due[due]
+                bucket.append(Message(sender, receiver, kind, payload, size, tick, due))
+                continue
+            msg = Message(sender, receiver, kind, payload, size, tick)
+            if self._direct and sender not in queues:
+                self._transmit(msg, tick)
+            elif sender in queues:
+                queues[sender].append(msg)
+            else:
+                queues[sender] = deque((msg,))
+        return accepted
+
     def _locate(self, node: str) -> tuple[float, float, float]:
         # Read once per node per tick (the cache is cleared in deliver and end_tick): bodies
         # move only in step 2, and ARGoS's radio medium also uses the positions after physics.
@@ -354,8 +447,14 @@ class Network:
             return
         if self.dead or self._dark:
             bucket = self._screen(bucket)
-        for msg in bucket:
-            inbox[msg.receiver].append(msg)
+        receivers = list(map(_RECEIVER, bucket))
+        get = inbox.get
+        for receiver, msg in zip(receivers, bucket, strict=True):
+            box = get(receiver)
+            if box is None:
+                inbox[receiver] = [msg]
+            else:
+                box.append(msg)
         # Bookkeeping per distinct (sender, kind, send tick), counted in C: far fewer
         # groups than messages when a hub talks to many children.
         hist, stats = self._latency_hist, self._delivered
@@ -370,7 +469,7 @@ class Network:
             st[1] += latency * count
             n += count
             lat_sum += latency * count
-        self._received.update(map(_RECEIVER, bucket))
+        self._received.update(receivers)
         self.delivered += n
         self.latency_sum += lat_sum
 

@@ -316,6 +316,36 @@ def test_traffic_rule_follower_gets_avoid():
     assert d.traffic(robots, px, np.array([False, True, True]), 1) == []
 
 
+@pytest.mark.parametrize("seed", range(20))
+def test_grid_close_pairs_equal_the_sort_and_sweep(seed):
+    from behaviors.formation import _sweep_pairs, close_pairs
+
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(2, 300))
+    spread = float(rng.choice([5.0, 30.0, 300.0]))
+    xs, ys = rng.uniform(-spread, spread, n), rng.uniform(-spread, spread, n)
+    if seed % 3 == 0:  # ranks: many robots sharing one body x, and ties
+        xs = np.round(xs / 20.0) * 20.0
+    if seed % 4 == 1:  # coordinates on the cell boundaries
+        xs, ys = np.round(xs / 5.7) * 5.7, np.round(ys / 5.7) * 5.7
+    xs, ys = xs.tolist(), ys.tolist()
+    assert close_pairs(xs, ys, 5.7) == _sweep_pairs(xs, ys, 5.7)
+
+
+def test_traffic_rule_at_hundreds_of_robots_uses_the_grid_with_the_same_pairs():
+    d = SlotDriver(traffic_px=5.7)
+    rng = np.random.default_rng(0)
+    xy = np.column_stack([np.repeat([0.0, -8.0, -16.0, -24.0], 128), rng.uniform(-9, 9, 512)])
+    xy[::7, 0] += rng.uniform(-6, 6, len(xy[::7]))
+    child = rng.random(512) < 0.9
+    pairs = d.traffic(np.arange(512), xy, child, 1)
+    from behaviors.formation import _sweep_pairs
+
+    expected = [(i, j) for i, j in _sweep_pairs(xy[:, 0].tolist(), xy[:, 1].tolist(), 5.7)
+                if child[i]]
+    assert pairs == expected and len(pairs) > 0
+
+
 # ------------------------------------------------------------------------ brain sweep
 def run_sweep(n=8, fld=FIELD, ticks=20000):
     sweep, lanes, _ = sweep_for(n, fld, FRONT_WINDOW_CENTRALIZED, REAR_WINDOW_CENTRALIZED)

@@ -443,3 +443,80 @@ def test_broadcast_counts_accepted():
     net = make_net(link=lambda a, b: b != "r1")
     assert net.broadcast("u0", ["r0", "r1", "r2"], "drive") == 2
     assert net.sent == 3
+
+
+# ------------------------------------------------------------------- send_many
+def _runs(sends):
+    """Consecutive sends with the same sender, kind and size, as send_many batches."""
+    runs = []
+    for k, (a, b, kind, size) in enumerate(sends):
+        if runs and runs[-1][0] == (a, kind, size):
+            runs[-1][1].append((b, k))
+        else:
+            runs.append(((a, kind, size), [(b, k)]))
+    return runs
+
+
+def _snapshot(net):
+    boxes = {n: [(m.sender, m.receiver, m.kind, m.payload, m.size, m.sent, m.due)
+                 for m in msgs] for n, msgs in net._inbox.items() if msgs}
+    return boxes, net.counters(), net.counters_detail()
+
+
+MANY_SEND = st.tuples(st.sampled_from(NODES), st.sampled_from(NODES), st.sampled_from("ab"),
+                      st.sampled_from([8, 16, 40]))
+
+
+@settings(max_examples=60, deadline=None)
+@given(CONFIGS, st.lists(st.tuples(st.lists(MANY_SEND, max_size=14), EVENT,
+                                   st.sampled_from(NODES)), min_size=1, max_size=20),
+       st.integers(0, 2**16), st.booleans())
+def test_send_many_is_exactly_a_send_per_receiver(cfg, script, seed, range_check):
+    """Same inboxes, counters, breakdowns and random draws, tick by tick."""
+    pos = {n: (0.4 * k, 0.0) for k, n in enumerate(NODES)}  # u1 is out of r0's range
+
+    def run(batched):
+        net = make_net(seed=seed, pos=pos, link=lambda a, b: a != "r3" and b != "r2",
+                       range_check=range_check, **cfg)
+        out = []
+        for t, (sends, event, node) in enumerate(script, start=1):
+            net.deliver(t)
+            out.append(_snapshot(net))
+            if batched:
+                accepted = [net.send_many(a, [b for b, _ in group], kind,
+                                          [(t, k) for _, k in group], size)
+                            for (a, kind, size), group in _runs(sends)]
+                out.append(sum(accepted))
+            else:
+                out.append(sum(net.send(a, b, kind, (t, k), size)
+                               for k, (a, b, kind, size) in enumerate(sends)))
+            net.check_accounting()
+            net.end_tick(t)
+            if event == "kill":
+                net.kill(node)
+            elif event == "dark":
+                net.start_blackout(node=node)
+            elif event == "light":
+                net.end_blackout(node=node)
+            elif event == "swap":
+                net.set_config(NetworkConfig(capacity_msgs=1, latency=2))
+        out.append(_snapshot(net))
+        out.append((net.rng.bit_generator.state, len(net._uniforms)))
+        return out
+
+    assert run(True) == run(False)
+
+
+def test_send_many_counts_and_refuses_per_message():
+    net = make_net(pos={"r2": (5.0, 0.0)}, link=lambda a, b: b != "r1")
+    net.deliver(1)
+    assert net.send_many("u0", ["r0", "r1", "r2", "r3"], "drive", [1, 2, 3, 4]) == 2
+    assert net.send_many("u0", [], "drive") == 0
+    c = net.counters()
+    assert c["msgs_sent"] == 4 and c["msgs_dropped_no_link"] == 1
+    assert c["msgs_dropped_out_of_range"] == 1
+    net.end_tick(1)
+    net.deliver(2)
+    assert payloads(net, "r0") == [1] and payloads(net, "r3") == [4]
+    with pytest.raises(ValueError, match="payloads"):
+        net.send_many("u0", ["r0"], "drive", [1, 2])
