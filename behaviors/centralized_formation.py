@@ -41,6 +41,7 @@ from .formation import (
     REAR_WINDOW_CENTRALIZED,
     ROBOT_DEADBAND_PX,
     SLOT_SPACING,
+    SMALL_N,
     TRAFFIC_PX_CENTRALIZED,
     WARMUP_TICKS,
     FormationBoundary,
@@ -78,6 +79,8 @@ MIN_ROBOT = 0.10
 RECRUIT_RETRY = 3
 """Ticks before an unanswered recruit is sent again (a robustness choice; no reference)."""
 STOP = (0.0, 0.0)
+NOTHING_NEAR = (0.0,) * 12
+"""The proximity row of a robot that senses nothing (shared, read only)."""
 AFTER_HUB_LOSS = ("fixed", "stagnation")
 """End of a trial whose hub failed: the planned step, or the k3 stagnation rule."""
 
@@ -212,6 +215,8 @@ class CentralizedFormation(Approach):
         self.ever_fallen: set[int] = set()
         self.fallback_ticks = 0
         self.slot_errors: list[float] = []
+        self.slot_error_chunks: list[np.ndarray] = []
+        """Slot errors of each tick beyond SMALL_N robots (arrays: 8 bytes, not 32, each)."""
 
     # ------------------------------------------------------------------------ control
     def control(self, tick: int) -> None:
@@ -349,7 +354,7 @@ class CentralizedFormation(Approach):
     def _robots(self, tick: int) -> None:
         r = self.sim.world.robots
         net = self.sim.network
-        prox = r.prox.tolist()
+        prox = self._prox_rows(r.prox)
         failed = r.failed.tolist()
         wheels = r.wheels.tolist()  # set row by row, written back in one array call
         inbox, nodes, parents, silent = net.inbox, self.nodes, self.parent, self.silent
@@ -378,6 +383,17 @@ class CentralizedFormation(Approach):
             else:
                 wheels[k] = command(k, tick, prox[k], orders)
         r.wheels[:] = wheels
+
+    def _prox_rows(self, prox: np.ndarray) -> list:
+        """Proximity rows as lists; beyond SMALL_N robots the rows of robots that sense
+        nothing (most of them) share one row of zeros instead of being converted."""
+        if self.n <= SMALL_N:
+            return prox.tolist()
+        rows = [NOTHING_NEAR] * self.n
+        near = np.flatnonzero(prox.any(axis=1)).tolist()
+        for k, row in zip(near, prox[near].tolist(), strict=True):
+            rows[k] = row
+        return rows
 
     def _unparented(self, k: int, tick: int, msgs) -> None:
         """A robot without a parent acks the first recruit (reference 5.3.2 step 2).
@@ -425,8 +441,12 @@ class CentralizedFormation(Approach):
             return
         failed = r.failed.tolist()
         fallen = self.fallen
-        self.fallback_ticks += sum(1 for k in range(self.n) if fallen[k] and not failed[k])
+        if self.ever_fallen:  # else nobody is fallen back
+            self.fallback_ticks += sum(1 for k in range(self.n) if fallen[k] and not failed[k])
         if not self.hub_alive:
+            return
+        if self.n > SMALL_N:
+            self._slot_errors_array(r)
             return
         slot_of, parent = self.slot_of, self.parent
         connected = [k for k in range(self.n)
@@ -447,6 +467,23 @@ class CentralizedFormation(Approach):
                     bx, by = bx * mpp, by * mpp
                     errs.append(hypot(pos[k][0] - (ux + c * bx - s * by),
                                       pos[k][1] - (uy + s * bx + c * by)))
+
+    def _slot_errors_array(self, r) -> None:
+        """:meth:`post_step`'s slot errors in array calls, kept as one float64 array a tick."""
+        slot_of = np.array(self.slot_of)
+        connected = (slot_of >= 0) & ~r.failed
+        connected &= np.array([p is not None for p in self.parent])
+        idx = np.flatnonzero(connected)
+        if not len(idx):
+            return
+        u = self.sim.world.uavs
+        ux, uy, yaw = float(u.pos[0, 0]), float(u.pos[0, 1]), float(u.yaw[0])
+        c, s = math.cos(yaw), math.sin(yaw)
+        bxy = self.slots_px[slot_of[idx]] * self.mpp
+        bx, by = bxy[:, 0], bxy[:, 1]
+        pos = r.pos[idx]
+        self.slot_error_chunks.append(np.hypot(pos[:, 0] - (ux + c * bx - s * by),
+                                               pos[:, 1] - (uy + s * bx + c * by)))
 
     def finished(self, step: int) -> bool:
         """The brain's last pass is over; after a hub loss, see ``after_hub_loss``."""
@@ -504,7 +541,8 @@ class CentralizedFormation(Approach):
     # ------------------------------------------------------------------------ results
     def extra_results(self) -> dict[str, Any]:
         """Slot-tracking error of connected robots and the random-walk fallback."""
-        errs = np.asarray(self.slot_errors, dtype=float)
+        errs = np.concatenate([np.asarray(self.slot_errors, dtype=float),
+                               *self.slot_error_chunks])
         return {
             "slot_error_mean": float(errs.mean()) if len(errs) else 0.0,
             "slot_error_p95": float(np.percentile(errs, 95)) if len(errs) else 0.0,

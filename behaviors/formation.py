@@ -913,12 +913,17 @@ class BrainSweep:
         behind, and its body-x offset never exceeds its distance.
         """
         if self._leds is None or self._leds[0] is not leds:
-            self._leds = (leds, leds.tolist())
+            rows: dict[float, list[tuple[float, float]]] = {}
+            for x, y in leds.tolist():
+                rows.setdefault(y, []).append((x, y))
+            self._leds = (leds, list(rows.items()))
         depth = uz - camera.mount - LED_Z
         reach = max(abs(u - IMAGE_HALF_U) for u in (*self.front, *self.rear))
         reach = reach * depth / camera.focal * (1 + 1e-9) + 1e-12
         r2 = reach * reach
-        return any((x - ux) ** 2 + (y - uy) ** 2 <= r2 for x, y in self._leds[1])
+        # LEDs grouped by y (the two lines): a row further than reach in y has none in reach
+        return any(any((x - ux) ** 2 + (y - uy) ** 2 <= r2 for x, y in row)
+                   for line_y, row in self._leds[1] if (line_y - uy) ** 2 <= r2)
 
     def command(self, tick: int, front: bool, rear: bool) -> tuple[float, float]:
         """Body-frame velocity (vx, vy) m/s for this tick, given the border readings."""
