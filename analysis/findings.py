@@ -102,9 +102,10 @@ def degradation(df: pd.DataFrame, key: str, metric: str = "alpha",
     """A metric against ``key`` per approach, and where each falls to the baseline's level.
 
     An approach is "at the random-walk level" at the first ``key`` value where its mean is
-    no better than the upper end of the random walk's 95 % CI at that value (the lower end
-    for T, where lower is better). The two-sided Mann–Whitney U p-value is quoted beside
-    it. (A rule on the p-value alone would call any difference "the same level" at small n.)
+    no better than the random walk's mean at that value; the two-sided Mann–Whitney U
+    p-value is quoted beside it. (A rule on the p-value alone would call any difference
+    "the same level" at small n.) This is said for coverage (α, ρ) only: the formations
+    stop at a fixed T by design, so "the random-walk level" of T means nothing.
     """
     ok = df[df["status"] == "ok"] if "status" in df else df
     table = describe_by(ok, ["approach", key], metric)
@@ -124,7 +125,7 @@ def degradation(df: pd.DataFrame, key: str, metric: str = "alpha",
             f"{label}: {METRIC_NAMES.get(metric, metric)} is {mean_ci(first)} at {key} = "
             f"{_value_label(first[key])} and {mean_ci(last)} at {key} = "
             f"{_value_label(last[key])}.")
-        if appr == baseline or not any(len(b) for b in base.values()):
+        if appr == baseline or metric == "T" or not any(len(b) for b in base.values()):
             continue
         reached = None
         for idx, row in g.iterrows():
@@ -134,12 +135,10 @@ def degradation(df: pd.DataFrame, key: str, metric: str = "alpha",
             table.loc[idx, "p_vs_baseline"] = p
             if not len(b):
                 continue
-            d = describe(b)
-            hi = d.ci_hi if math.isfinite(d.ci_hi) else d.mean
-            lo = d.ci_lo if math.isfinite(d.ci_lo) else d.mean
-            level = (np.mean(x) <= hi) if better_is_higher else (np.mean(x) >= lo)
+            mb = float(np.mean(b))
+            level = (np.mean(x) <= mb) if better_is_higher else (np.mean(x) >= mb)
             if reached is None and level:
-                reached = (row, p, float(d.mean))
+                reached = (row, p, mb)
         if reached is not None:
             row, p, mb = reached
             sentences.append(

@@ -34,10 +34,12 @@ def study_findings(results: ResultSet, study: str) -> list[tuple[str, Findings]]
         kinds = df[kind_col].dropna().unique() if kind_col in df else ["all"]
         for kind in kinds:
             sub = df[df[kind_col] == kind] if kind_col in df else df
+            k = key
             if study == "loss" and kind == "gilbert_elliott":
-                sub = sub.assign(**{key: _ge_rate(sub)})
+                k = "gilbert_elliott_mean_loss"  # bursty loss at its stationary mean rate
+                sub = sub.assign(**{k: _ge_rate(sub)})
             for metric in ("alpha", "rho", "T"):
-                out.append((f"{metric} against {key} ({kind})", degradation(sub, key, metric)))
+                out.append((f"{metric} against {k} ({kind})", degradation(sub, k, metric)))
         if study == "latency" and "slot_error_mean" in df:
             for metric in ("slot_error_mean", "slot_error_p95"):
                 sub = df[df[metric].notna()] if metric in df else df
@@ -124,7 +126,8 @@ def build_study_blocks(results: ResultSet, study: str, fig_dir: Path, title: str
     blocks.append(Heading("Study figures"))
     key = STUDY_KIND.get(study, "")
     for i, (name, f) in enumerate(found):
-        fig = _curves(f, key if key in f.table else "robots", fig_dir, f"study_{i}", name)
+        x = next((c for c in (key, "gilbert_elliott_mean_loss", "robots") if c in f.table), key)
+        fig = _curves(f, x, fig_dir, f"study_{i}", name)
         if fig is not None:
             blocks.append(fig)
     rec = _recovery(results.ok, fig_dir)
