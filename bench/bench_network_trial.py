@@ -43,6 +43,13 @@ class DirectNetwork:
                                                 self.tick, self.tick + 1))
         return True
 
+    def send_many(self, sender, receivers, kind, payloads=None, size=16):
+        """One message per receiver, as ``Network.send_many``; returns how many went."""
+        receivers = list(receivers)
+        payloads = [None] * len(receivers) if payloads is None else payloads
+        return sum(self.send(sender, r, kind, p, size)
+                   for r, p in zip(receivers, payloads, strict=True))
+
     def broadcast(self, sender, receivers, kind, payload=None, size=16):
         """One message each."""
         return sum(self.send(sender, r, kind, payload, size) for r in receivers)
