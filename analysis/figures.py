@@ -210,6 +210,8 @@ def effect_plot(summary: pd.DataFrame, key: str, approaches: Sequence[str],
                         marker="o", markersize=5, capsize=3, linewidth=1.6,
                         label=approach_label(appr))
         ax.set_xticks(xs)
+        if len(xs) > 4:  # uneven levels (0, 0.05, 0.1, ...) crowd their labels
+            ax.tick_params(axis="x", labelrotation=60, labelsize="small")
         ax.set_xlabel(key_label(key))
         ax.set_ylabel(f"mean {METRIC_LABELS.get(metric, metric)}")
         ax.set_title(_cap(METRIC_LABELS.get(metric, metric)))

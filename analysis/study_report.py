@@ -125,9 +125,19 @@ def build_study_blocks(results: ResultSet, study: str, fig_dir: Path, title: str
         blocks.append(Text("No findings: the study has no successful trials to compare."))
     blocks.append(Heading("Study figures"))
     key = STUDY_KIND.get(study, "")
-    for i, (name, f) in enumerate(found):
+    # one figure per x axis, a panel per metric
+    groups: dict[str, list[tuple[str, Findings]]] = {}
+    for name, f in found:
+        if f.table.empty:
+            continue
         x = next((c for c in (key, "gilbert_elliott_mean_loss", "robots") if c in f.table), key)
-        fig = _curves(f, x, fig_dir, f"study_{i}", name)
+        kind = name.split("(")[-1].rstrip(")") if "(" in name else ""
+        groups.setdefault(f"{x}|{kind}", []).append((name, f))
+    for i, (gkey, members) in enumerate(groups.items()):
+        x, kind = gkey.split("|")
+        merged = Findings([], pd.concat([f.table for _, f in members], ignore_index=True))
+        title = f"Against {x}" + (f" ({kind})" if kind else "")
+        fig = _curves(merged, x, fig_dir, f"study_{i}", title)
         if fig is not None:
             blocks.append(fig)
     rec = _recovery(results.ok, fig_dir)
