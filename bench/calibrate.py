@@ -37,9 +37,15 @@ def main() -> None:
     ap.add_argument("--approach", nargs="*", default=None)
     ap.add_argument("--seeds", type=int, default=30)
     ap.add_argument("--first-seed", type=int, default=0)
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="scenario fields for every trial (e.g. yaw_rate_step=4.5)")
     args = ap.parse_args()
+    from commsim.commands.run import parse_value
+
+    extra = dict(item.split("=", 1) for item in args.set)
+    extra = {k: parse_value(v) for k, v in extra.items()}
     for name in args.approach or registry.names():
-        rows = [run_trial(Scenario(approach=name, seed=s)).summary
+        rows = [run_trial(Scenario(approach=name, seed=s).replace(**extra)).summary
                 for s in range(args.first_seed, args.first_seed + args.seeds)]
         print(f"{name}  ({args.seeds} seeds; M (SD) [95 % CI]  vs study M)")
         for key, ref in zip(("alpha", "rho", "T"), STUDY.get(name, (None,) * 3), strict=True):

@@ -45,7 +45,8 @@ class Simulation:
         self.env = simpy.Environment()
         self.approach = approach_cls(self)
         robots, uavs = self.approach.place()
-        self.world = World(self.field, self.layout, robots, uavs, approach_cls.ray_length)
+        self.world = World(self.field, self.layout, robots, uavs, approach_cls.ray_length,
+                           scenario.yaw_rate_step)
         self.warmup = approach_cls.warmup_ticks
         self.recorder = Recorder(self.field, scenario.max_ticks)
         self.radio_ranges: dict[str, float] = {}

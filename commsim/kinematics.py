@@ -39,13 +39,25 @@ def body_velocity(left: float, right: float) -> tuple[float, float]:
 
 
 @njit(cache=True)
-def integrate(pos, yaw, wheels, frozen, dt):
-    """Advance every non-frozen robot along its arc for one tick (in place)."""
+def integrate(pos, yaw, wheels, frozen, dt, omega, yaw_rate_step):
+    """Advance every non-frozen robot along its arc for one tick (in place).
+
+    ``omega`` holds each robot's yaw rate of the previous tick. The commanded yaw rate is
+    reached within the tick unless it differs from ``omega`` by more than
+    ``yaw_rate_step`` (rad/s; ``inf`` by default), the optional model of friction-limited
+    yaw acceleration (docs/model.md, "Known gaps").
+    """
     for k in range(pos.shape[0]):
         if frozen[k]:
+            omega[k] = 0.0
             continue
         v = WHEEL_RADIUS * (wheels[k, 0] + wheels[k, 1]) * 0.5
         w = WHEEL_RADIUS * (wheels[k, 1] - wheels[k, 0]) / AXLE_TRACK
+        if w - omega[k] > yaw_rate_step:
+            w = omega[k] + yaw_rate_step
+        elif omega[k] - w > yaw_rate_step:
+            w = omega[k] - yaw_rate_step
+        omega[k] = w
         th = yaw[k]
         if abs(w) > 1e-9:
             th2 = th + w * dt

@@ -83,3 +83,25 @@ def test_no_penetration_property(seed, n, steps):
         d[np.diag_indices(n)] = np.inf
         both_frozen = ~live[:, None] & ~live[None, :]
         assert np.all(d[~both_frozen] > 2 * ROBOT_RADIUS - 1e-3)
+
+
+def test_yaw_rate_step_limits_yaw_acceleration():
+    """With a yaw-rate step of 1 rad/s per tick, a spin command ramps up, and reversing a
+    spin takes as many ticks as the change divided by the step; None keeps it instant."""
+    w = world_with([[0.0, 0.0]], [0.0], wheels=(-7, 7))
+    w.yaw_rate_step = 1.0
+    yaws = []
+    for _ in range(6):
+        w.move()
+        yaws.append(w.robots.yaw[0])
+    assert np.allclose(np.diff(np.r_[0.0, yaws]), np.array([1, 2, 3, 4, 4.6667, 4.6667]) * DT,
+                       atol=1e-4)
+    w.robots.wheels[:] = (7, -7)
+    steps = 0
+    while w.robots.omega[0] > -14 * 0.01 / 0.03 + 1e-9:
+        w.move()
+        steps += 1
+    assert steps == 10  # from +4.667 to -4.667 rad/s in steps of 1
+    fast = world_with([[0.0, 0.0]], [0.0], wheels=(-7, 7))
+    fast.move()
+    assert np.isclose(fast.robots.yaw[0], 14 * 0.01 / 0.03 * DT)

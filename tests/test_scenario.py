@@ -19,6 +19,7 @@ from .conftest import strip_wall
     ({"faults": {"ground_ids": [8]}}, "faults.ground_ids[0]"),
     ({"faults": {"uav": [{"step": 10, "role": "captain"}]}}, "faults.uav[0].role"),
     ({"field_width": 4.1}, "field_width"),
+    ({"yaw_rate_step": -1.0}, "yaw_rate_step"),
     ({"layout": "/no/such/file.csv"}, "layout"),
     ({"colour": "red"}, "colour"),
     ({"network": {"speed": 1}}, "network.speed"),
