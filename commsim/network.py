@@ -217,14 +217,18 @@ class Network:
             due = tick + self._fixed_latency
             self._due[due].append(Message(sender, receiver, kind, payload, size, tick, due))
             return True
-        msg = Message(sender, receiver, kind, payload, size, tick)
-        if self._direct and sender not in queues:
-            self._transmit(msg, tick)
-        elif sender in queues:
-            queues[sender].append(msg)
-        else:
-            queues[sender] = deque((msg,))
+        self._enqueue(Message(sender, receiver, kind, payload, size, tick), tick)
         return True
+
+    def _enqueue(self, msg: Message, tick: int) -> None:
+        """Transmit at once if nothing waits and nothing limits; else join the FIFO queue."""
+        queues = self._queues
+        if self._direct and msg.sender not in queues:
+            self._transmit(msg, tick)
+        elif msg.sender in queues:
+            queues[msg.sender].append(msg)
+        else:
+            queues[msg.sender] = deque((msg,))
 
     def send_many(self, sender: str, receivers: Iterable[str], kind: str,
                   payloads: Sequence[Any] | None = None, size: int = 16) -> int:
@@ -309,13 +313,7 @@ class Network:
                     bucket = self._due[due]
                 bucket.append(Message(sender, receiver, kind, payload, size, tick, due))
                 continue
-            msg = Message(sender, receiver, kind, payload, size, tick)
-            if self._direct and sender not in queues:
-                self._transmit(msg, tick)
-            elif sender in queues:
-                queues[sender].append(msg)
-            else:
-                queues[sender] = deque((msg,))
+            self._enqueue(Message(sender, receiver, kind, payload, size, tick), tick)
         return accepted
 
     def _locate(self, node: str) -> tuple[float, float, float]:
