@@ -76,8 +76,8 @@ def test_hub_failure_with_stagnation_end():
     assert s["fallback_robots"] == 8 and s["T"] != 4101
 
 
-def test_hub_sends_one_drive_per_child_per_tick():
-    sim = Simulation(scenario(seed=6, max_ticks=300))
+def drives_per_tick(sim):
+    """Run ``sim`` and return its summary and the drive messages the hub sent each tick."""
     per_tick = []
     last = [0]
 
@@ -87,7 +87,12 @@ def test_hub_sends_one_drive_per_child_per_tick():
         last[0] = now
 
     sim.observers.append(count)
-    s = sim.run().summary
+    return sim.run().summary, per_tick
+
+
+def test_hub_sends_one_drive_per_child_per_tick():
+    sim = Simulation(scenario(seed=6, max_ticks=300))
+    s, per_tick = drives_per_tick(sim)
     # recruit at tick 1, ack at tick 2, the hub drives every child from tick 3 on
     assert per_tick[:2] == [0, 0]
     assert set(per_tick[2:]) == {8}
@@ -99,16 +104,7 @@ def test_hub_sends_one_drive_per_child_per_tick_at_64_robots():
     """The bottleneck study's 64-robot field: two ranks, still one drive per child."""
     sim = Simulation(scenario(seed=6, robots=64, obstacles=827, field_width=11.5,
                               field_height=11.5, max_ticks=20))
-    per_tick = []
-    last = [0]
-
-    def count(s):
-        now = s.network.sent_by_kind.get("drive", 0)
-        per_tick.append(now - last[0])
-        last[0] = now
-
-    sim.observers.append(count)
-    s = sim.run().summary
+    s, per_tick = drives_per_tick(sim)
     assert sim.approach.ranks == 2
     assert per_tick[:2] == [0, 0]
     assert set(per_tick[2:]) == {64}

@@ -38,9 +38,22 @@ def payloads(net, node):
     return [m.payload for m in net.inbox(node)]
 
 
+def apply_event(net, event, node):
+    """A random fault between ticks: kill, blackout on/off, or a config swap."""
+    if event == "kill":
+        net.kill(node)
+    elif event == "dark":
+        net.start_blackout(node=node)
+    elif event == "light":
+        net.end_blackout(node=node)
+    elif event == "swap":
+        net.set_config(NetworkConfig(capacity_msgs=1, latency=2))
+
+
 # ------------------------------------------------------------------- topology and range
 @FAST
 @given(st.data())
+
 def test_delivery_iff_link_and_in_senders_range(data):
     n = data.draw(st.integers(2, 7))
     nodes = [f"r{k}" for k in range(n)]
@@ -314,14 +327,7 @@ def test_accounting_balances_every_tick(cfg, script, seed):
         net.check_accounting()
         net.end_tick(t)
         net.check_accounting()
-        if event == "kill":
-            net.kill(node)
-        elif event == "dark":
-            net.start_blackout(node=node)
-        elif event == "light":
-            net.end_blackout(node=node)
-        elif event == "swap":
-            net.set_config(NetworkConfig(capacity_msgs=1, latency=2))
+        apply_event(net, event, node)
         net.check_accounting()
     c = net.counters()
     assert c["msgs_sent"] == c["msgs_delivered"] + c["msgs_dropped"] + c["msgs_in_flight"]
@@ -492,14 +498,7 @@ def test_send_many_is_exactly_a_send_per_receiver(cfg, script, seed, range_check
                                for k, (a, b, kind, size) in enumerate(sends)))
             net.check_accounting()
             net.end_tick(t)
-            if event == "kill":
-                net.kill(node)
-            elif event == "dark":
-                net.start_blackout(node=node)
-            elif event == "light":
-                net.end_blackout(node=node)
-            elif event == "swap":
-                net.set_config(NetworkConfig(capacity_msgs=1, latency=2))
+            apply_event(net, event, node)
         out.append(_snapshot(net))
         out.append((net.rng.bit_generator.state, len(net._uniforms)))
         return out
