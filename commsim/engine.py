@@ -46,7 +46,7 @@ class Simulation:
         self.approach = approach_cls(self)
         robots, uavs = self.approach.place()
         self.world = World(self.field, self.layout, robots, uavs, approach_cls.ray_length,
-                           scenario.yaw_rate_step)
+                           scenario.wheel_friction)
         self.warmup = approach_cls.warmup_ticks
         self.recorder = Recorder(self.field, scenario.max_ticks)
         self.radio_ranges: dict[str, float] = {}

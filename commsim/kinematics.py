@@ -1,9 +1,11 @@
 """Differential-drive kinematics and non-penetrating contact (reference 4.1, 4.7).
 
 Wheel commands are (L, R) in rad/s; with a 1 cm wheel radius and a 3 cm axle track the
-body moves at v = 0.01 (L + R) / 2 m/s and turns at w = 0.01 (R - L) / 0.03 rad/s. The
-wheels reach the commanded speed within the tick (the original's joints saturate in a few
-ticks; see docs/model.md). Motion over a tick is integrated exactly along the arc.
+body moves at v = 0.01 (L + R) / 2 m/s and turns at w = 0.01 (R - L) / 0.03 rad/s. Each
+wheel pushes on the floor with at most the Coulomb friction of its share of the weight
+(the original's Bullet contacts, friction 1.0), so a command the friction can deliver is
+reached at once, and a larger change (a fast spin reversal) ramps over the original's
+three physics substeps and beyond. Motion is integrated exactly along arcs.
 
 After integration, contacts are resolved by projection: a robot that overlaps a box or
 another robot is pushed out along the contact normal. Failed (pinned) robots never move
@@ -25,6 +27,18 @@ WHEEL_RADIUS = 0.01
 AXLE_TRACK = 0.03
 ROBOT_RADIUS = 0.025
 CONTACT_ITERATIONS = 4
+PHYSICS_SUBSTEPS = 3  # dynamics3d iterations per tick (reference 1)
+
+# Rigid-body figures of the robot (reference 4.1) for wheel traction.
+GRAVITY = 9.8
+HALF_TRACK = AXLE_TRACK / 2
+_BASE, _WHEEL, _CASTER = 1.0, 0.05, 0.05  # kg; casters: the rest of the ~1.2 kg total
+ROBOT_MASS = _BASE + 2 * _WHEEL + 2 * _CASTER
+YAW_INERTIA = (0.5 * _BASE * ROBOT_RADIUS ** 2                              # base disc
+               + 2 * _WHEEL * (HALF_TRACK ** 2 + (3 * WHEEL_RADIUS ** 2 + 0.005 ** 2) / 12)
+               + 2 * _CASTER * (HALF_TRACK ** 2 + 0.4 * WHEEL_RADIUS ** 2))  # kg m^2
+WHEEL_LOAD = ROBOT_MASS * GRAVITY / 4  # N: two wheels and two casters share the weight
+DEFAULT_WHEEL_FRICTION = 1.0  # dynamics3d default friction, combined by product: 1 x 1
 
 
 def body_velocity(left: float, right: float) -> tuple[float, float]:
@@ -39,36 +53,64 @@ def body_velocity(left: float, right: float) -> tuple[float, float]:
 
 
 @njit(cache=True)
-def integrate(pos, yaw, wheels, frozen, dt, omega, yaw_rate_step):
-    """Advance every non-frozen robot along its arc for one tick (in place).
+def _arc(pos, yaw, k, v, w, dt):
+    """Move robot k along the arc of body velocity (v, w) for dt seconds (in place)."""
+    th = yaw[k]
+    if abs(w) > 1e-9:
+        th2 = th + w * dt
+        pos[k, 0] += v / w * (math.sin(th2) - math.sin(th))
+        pos[k, 1] -= v / w * (math.cos(th2) - math.cos(th))
+    else:
+        th2 = th
+        pos[k, 0] += v * dt * math.cos(th)
+        pos[k, 1] += v * dt * math.sin(th)
+    yaw[k] = math.atan2(math.sin(th2), math.cos(th2))  # keep yaw in (-pi, pi]
 
-    ``omega`` holds each robot's yaw rate of the previous tick. The commanded yaw rate is
-    reached within the tick unless it differs from ``omega`` by more than
-    ``yaw_rate_step`` (rad/s; ``inf`` by default), the optional model of friction-limited
-    yaw acceleration (docs/model.md, "Known gaps").
+
+@njit(cache=True)
+def _traction_step(v0, w0, v_cmd, w_cmd, jmax):
+    """Body velocity after one physics substep in which each wheel's ground force is
+    bounded by Coulomb friction: the impulse each wheel needs to reach the command is
+    clipped to +-jmax (N s)."""
+    jv = ROBOT_MASS * (v_cmd - v0)                 # total forward impulse needed
+    jw = YAW_INERTIA * (w_cmd - w0) / HALF_TRACK  # differential impulse needed
+    jr, jl = 0.5 * (jv + jw), 0.5 * (jv - jw)      # right and left wheel
+    if abs(jr) <= jmax and abs(jl) <= jmax:
+        return v_cmd, w_cmd
+    jr = min(max(jr, -jmax), jmax)
+    jl = min(max(jl, -jmax), jmax)
+    return v0 + (jr + jl) / ROBOT_MASS, w0 + (jr - jl) * HALF_TRACK / YAW_INERTIA
+
+
+@njit(cache=True)
+def integrate(pos, yaw, wheels, frozen, dt, speed, omega, friction):
+    """Advance every non-frozen robot for one tick (in place).
+
+    ``speed`` and ``omega`` hold each robot's body velocity (m/s, rad/s) and are updated.
+    With ``friction`` = inf the wheels reach their command at once and the robot follows
+    one arc. Otherwise the tick is split into the original's physics substeps; in each,
+    each wheel can push on the floor with at most ``friction`` times its load, so a large
+    change of command (a spin reversal) takes more than one substep (docs/model.md,
+    "Wheel traction").
     """
+    jmax = friction * WHEEL_LOAD * dt / PHYSICS_SUBSTEPS
     for k in range(pos.shape[0]):
         if frozen[k]:
+            speed[k] = 0.0
             omega[k] = 0.0
             continue
-        v = WHEEL_RADIUS * (wheels[k, 0] + wheels[k, 1]) * 0.5
-        w = WHEEL_RADIUS * (wheels[k, 1] - wheels[k, 0]) / AXLE_TRACK
-        if w - omega[k] > yaw_rate_step:
-            w = omega[k] + yaw_rate_step
-        elif omega[k] - w > yaw_rate_step:
-            w = omega[k] - yaw_rate_step
-        omega[k] = w
-        th = yaw[k]
-        if abs(w) > 1e-9:
-            th2 = th + w * dt
-            pos[k, 0] += v / w * (math.sin(th2) - math.sin(th))
-            pos[k, 1] -= v / w * (math.cos(th2) - math.cos(th))
+        v_cmd = WHEEL_RADIUS * (wheels[k, 0] + wheels[k, 1]) * 0.5
+        w_cmd = WHEEL_RADIUS * (wheels[k, 1] - wheels[k, 0]) / AXLE_TRACK
+        v, w = _traction_step(speed[k], omega[k], v_cmd, w_cmd, jmax)
+        if v == v_cmd and w == w_cmd:  # reached in the first substep: one arc
+            _arc(pos, yaw, k, v, w, dt)
         else:
-            th2 = th
-            pos[k, 0] += v * dt * math.cos(th)
-            pos[k, 1] += v * dt * math.sin(th)
-        # keep yaw in (-pi, pi]
-        yaw[k] = math.atan2(math.sin(th2), math.cos(th2))
+            _arc(pos, yaw, k, v, w, dt / PHYSICS_SUBSTEPS)
+            for _ in range(PHYSICS_SUBSTEPS - 1):
+                v, w = _traction_step(v, w, v_cmd, w_cmd, jmax)
+                _arc(pos, yaw, k, v, w, dt / PHYSICS_SUBSTEPS)
+        speed[k] = v
+        omega[k] = w
 
 
 @njit(cache=True)

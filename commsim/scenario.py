@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from .errors import ConfigError
+from .kinematics import DEFAULT_WHEEL_FRICTION
 
 LATENCY_KINDS = ("fixed", "uniform", "exponential")
 LOSS_KINDS = ("bernoulli", "gilbert_elliott")
@@ -235,9 +236,10 @@ class Scenario:
     field_height: float = 4.0
     cluster_max: int = 2
     """k2: largest obstacle cluster the layout generator builds."""
-    yaw_rate_step: float | None = None
-    """Largest change of a ground robot's yaw rate in one tick (rad/s): an optional model
-    of friction-limited yaw acceleration. None (default): wheels respond within the tick."""
+    wheel_friction: float = DEFAULT_WHEEL_FRICTION
+    """Coulomb friction coefficient between the wheels and the floor (the original's
+    dynamics3d default, 1.0). ``inf`` gives ideal wheels that never slip, so every
+    command is reached within the tick."""
     faults: Faults = field(default_factory=Faults)
     network: NetworkConfig = field(default_factory=NetworkConfig)
     options: dict[str, Any] = field(default_factory=dict)
@@ -270,8 +272,9 @@ class Scenario:
             _require(abs(v / 0.25 - round(v / 0.25)) < 1e-9, name,
                      f"must be a multiple of the 0.25 m cell (got {v})")
         _int(self.cluster_max, "cluster_max", 1)
-        if self.yaw_rate_step is not None:
-            _float(self.yaw_rate_step, "yaw_rate_step", 1e-9)
+        _require(isinstance(self.wheel_friction, int | float)
+                 and not isinstance(self.wheel_friction, bool) and self.wheel_friction > 0,
+                 "wheel_friction", f"must be a number > 0 or inf (got {self.wheel_friction!r})")
         _require(isinstance(self.options, dict), "options", "must be a table")
         self.faults.validate(self.robots)
         self.network.validate()

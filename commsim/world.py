@@ -13,7 +13,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .field import Field
-from .kinematics import CONTACT_ITERATIONS, DT, ROBOT_RADIUS, integrate, resolve_contacts
+from .kinematics import (
+    CONTACT_ITERATIONS,
+    DEFAULT_WHEEL_FRICTION,
+    DT,
+    ROBOT_RADIUS,
+    integrate,
+    resolve_contacts,
+)
 from .obstacles import HALF, Layout
 from .proximity import N_SENSORS, sense
 from .spatial import ObstacleIndex
@@ -29,7 +36,8 @@ class GroundRobots:
     failed: np.ndarray = None
     prox: np.ndarray = None
     ids: list[str] = field(default_factory=list)
-    omega: np.ndarray = None  # (N,) yaw rate of the last tick (rad/s)
+    speed: np.ndarray = None  # (N,) forward speed after the last tick (m/s)
+    omega: np.ndarray = None  # (N,) yaw rate after the last tick (rad/s)
 
     def __post_init__(self):
         n = len(self.yaw)
@@ -39,6 +47,8 @@ class GroundRobots:
             self.failed = np.zeros(n, dtype=np.bool_)
         if self.prox is None:
             self.prox = np.zeros((n, N_SENSORS))
+        if self.speed is None:
+            self.speed = np.zeros(n)
         if self.omega is None:
             self.omega = np.zeros(n)
         if not self.ids:
@@ -79,20 +89,20 @@ class World:
     """Field, obstacles and bodies, and the physics part of a tick."""
 
     def __init__(self, fld: Field, layout: Layout, robots: GroundRobots, uavs: UAVs | None = None,
-                 ray_length: float = 0.05, yaw_rate_step: float | None = None):
+                 ray_length: float = 0.05, wheel_friction: float = DEFAULT_WHEEL_FRICTION):
         self.field = fld
         self.layout = layout
         self.obstacles = ObstacleIndex.build(layout, fld.half_w, fld.half_h)
         self.robots = robots
         self.uavs = uavs if uavs is not None else UAVs.empty()
         self.ray_length = ray_length
-        self.yaw_rate_step = np.inf if yaw_rate_step is None else float(yaw_rate_step)
+        self.wheel_friction = float(wheel_friction)
         self.max_penetration = 0.0
 
     def move(self) -> None:
         """Steps 1-2 of a tick: apply the commands and integrate without penetration."""
         r = self.robots
-        integrate(r.pos, r.yaw, r.wheels, r.failed, DT, r.omega, self.yaw_rate_step)
+        integrate(r.pos, r.yaw, r.wheels, r.failed, DT, r.speed, r.omega, self.wheel_friction)
         self.max_penetration = resolve_contacts(
             r.pos, r.failed, ROBOT_RADIUS, *self.obstacles.args()[:4],
             *self.obstacles.args()[4:], HALF, CONTACT_ITERATIONS)

@@ -112,12 +112,16 @@ def test_hub_sends_one_drive_per_child_per_tick_at_64_robots():
     assert sorted(sim.approach.slot_of) == list(range(64))
 
 
-def test_golden_eight_robot_summary():
+@pytest.mark.parametrize("friction, rho, msgs, slot_error", [
+    (1.0, -5.80913881311163, 47293, 0.03443398667616247),
+    # ideal wheels: the default before wheel traction was modelled, bit for bit
+    (float("inf"), -5.794326427635917, 47295, 0.03406407668810819),
+])
+def test_golden_eight_robot_summary(friction, rho, msgs, slot_error):
     """Seed 1 of the study's condition, to the last bit (guards the speed work)."""
-    s = run_trial(scenario(seed=1)).summary
-    assert (s["alpha"], s["rho"], s["T"], s["msgs_sent"]) == (100.0, -5.794326427635917,
-                                                               4101, 47295)
-    assert (s["drive_msgs"], s["slot_error_mean"]) == (40792, 0.03406407668810819)
+    s = run_trial(scenario(seed=1, wheel_friction=friction)).summary
+    assert (s["alpha"], s["rho"], s["T"], s["msgs_sent"]) == (100.0, rho, 4101, msgs)
+    assert (s["drive_msgs"], s["slot_error_mean"]) == (40792, slot_error)
 
 
 def test_pixel_thresholds_keep_their_ground_distance_when_the_uav_is_raised():

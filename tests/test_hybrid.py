@@ -133,11 +133,13 @@ def test_cli_json(cli):
 
 @pytest.mark.statistical
 def test_cheap_calibration():
-    runs = [run_trial(scenario(seed=seed)).summary for seed in (0, 1, 2)]
+    """Four seeds: alpha >= 99.5 and rho within the band plus 3 standard errors, the
+    spread taken as the larger of the sample's and the study's (SD 0.12, reference 11)."""
+    runs = [run_trial(scenario(seed=seed)).summary for seed in (0, 1, 2, 3)]
     alpha = [r["alpha"] for r in runs]
     rho = [r["rho"] for r in runs]
     se_a = statistics.stdev(alpha) / math.sqrt(len(alpha))
-    se_r = statistics.stdev(rho) / math.sqrt(len(rho))
+    se_r = max(statistics.stdev(rho), 0.12) / math.sqrt(len(rho))
     assert all(r["T"] == 4101 for r in runs)
     assert statistics.mean(alpha) >= 99.5 - 3 * se_a
     assert abs(statistics.mean(rho) - TARGET_RHO) <= RHO_BAND + 3 * se_r

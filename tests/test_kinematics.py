@@ -1,22 +1,32 @@
 import math
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from behaviors.placement import scatter
 from commsim.field import Field
-from commsim.kinematics import DT, ROBOT_RADIUS, body_velocity
+from commsim.kinematics import (
+    AXLE_TRACK,
+    DT,
+    ROBOT_RADIUS,
+    WHEEL_LOAD,
+    YAW_INERTIA,
+    body_velocity,
+)
 from commsim.obstacles import Layout, generate_layout
 from commsim.world import GroundRobots, World
 
 
-def world_with(pos, yaw, layout=None, wheels=None):
+def world_with(pos, yaw, layout=None, wheels=None, friction=1.0):
     layout = layout or Layout(np.zeros((0, 2)), np.zeros(0))
     r = GroundRobots(pos=np.array(pos, float), yaw=np.array(yaw, float))
     if wheels is not None:
         r.wheels[:] = wheels
-    return World(Field(), layout, r)
+        moving = np.array([body_velocity(*c) for c in np.atleast_2d(wheels)])
+        r.speed[:], r.omega[:] = moving[:, 0], moving[:, 1]
+    return World(Field(), layout, r, wheel_friction=friction)
 
 
 def test_body_velocity_table():
@@ -85,23 +95,59 @@ def test_no_penetration_property(seed, n, steps):
         assert np.all(d[~both_frozen] > 2 * ROBOT_RADIUS - 1e-3)
 
 
-def test_yaw_rate_step_limits_yaw_acceleration():
-    """With a yaw-rate step of 1 rad/s per tick, a spin command ramps up, and reversing a
-    spin takes as many ticks as the change divided by the step; None keeps it instant."""
-    w = world_with([[0.0, 0.0]], [0.0], wheels=(-7, 7))
-    w.yaw_rate_step = 1.0
-    yaws = []
-    for _ in range(6):
+def spin_rates(friction, ticks, first=(10, -10), then=(-10, 10)):
+    """Yaw rate after each tick when a robot spinning at ``first`` is told ``then``."""
+    w = world_with([[0.0, 0.0]], [0.0], wheels=first, friction=friction)
+    for _ in range(30):  # settle into the first spin
         w.move()
-        yaws.append(w.robots.yaw[0])
-    assert np.allclose(np.diff(np.r_[0.0, yaws]), np.array([1, 2, 3, 4, 4.6667, 4.6667]) * DT,
-                       atol=1e-4)
-    w.robots.wheels[:] = (7, -7)
-    steps = 0
-    while w.robots.omega[0] > -14 * 0.01 / 0.03 + 1e-9:
+    w.robots.wheels[:] = then
+    rates = []
+    for _ in range(ticks):
         w.move()
-        steps += 1
-    assert steps == 10  # from +4.667 to -4.667 rad/s in steps of 1
-    fast = world_with([[0.0, 0.0]], [0.0], wheels=(-7, 7))
-    fast.move()
-    assert np.isclose(fast.robots.yaw[0], 14 * 0.01 / 0.03 * DT)
+        rates.append(w.robots.omega[0])
+    return np.array(rates)
+
+
+def test_fast_spin_reversal_is_limited_by_wheel_traction():
+    """Reversing the formation's +-10 spin (13.3 rad/s) needs more torque than the two
+    wheels' friction (mu m g / 4 each) gives in one tick: the original's robots take two
+    ticks, and at a quarter of the friction about four times as many."""
+    target = 20 * 0.01 / 0.03
+    step = WHEEL_LOAD * DT * AXLE_TRACK / YAW_INERTIA  # yaw-rate change per tick at mu = 1
+    assert 9.0 < step < 10.5
+    rates = spin_rates(1.0, 3)
+    assert rates[0] == pytest.approx(-target + step, rel=1e-9)
+    assert rates[1] == target and rates[2] == target
+    slow = spin_rates(0.25, 8)
+    assert np.argmax(slow == target) == math.ceil(2 * target / (0.25 * step)) - 1 == 5
+    assert np.all(np.diff(slow[:6]) > 0)
+
+
+def test_commands_within_traction_are_reached_within_the_tick():
+    """The random walk's spin reversal (9.3 rad/s) and a start to full speed are within the
+    friction a tick gives, so they end the tick at the command; infinite friction is the
+    ideal-wheel model, which never ramps."""
+    assert spin_rates(1.0, 1, first=(7, -7), then=(-7, 7))[0] == pytest.approx(14 / 3)
+    assert spin_rates(np.inf, 1)[0] == pytest.approx(20 / 3)
+    w = world_with([[0.0, 0.0]], [0.0])  # at rest
+    ideal = world_with([[0.0, 0.0]], [0.0], friction=np.inf)
+    for world in (w, ideal):
+        world.robots.wheels[:] = (10, 10)
+        world.move()
+    assert w.robots.speed[0] == ideal.robots.speed[0] == 0.1
+    assert 0 < w.robots.pos[0, 0] < ideal.robots.pos[0, 0] == pytest.approx(0.1 * DT)
+
+
+def test_traction_ramp_moves_along_substep_arcs():
+    """While the wheels slip the body turns by the mean of the substep rates, not by the
+    end-of-tick rate."""
+    w = world_with([[0.0, 0.0]], [0.0], wheels=(10, -10))
+    for _ in range(30):
+        w.move()
+    yaw0 = w.robots.yaw[0]
+    w.robots.wheels[:] = (-10, 10)
+    w.move()
+    third = WHEEL_LOAD * DT * AXLE_TRACK / YAW_INERTIA / 3
+    rates = -20 / 3 + third * np.arange(1, 4)
+    turned = math.remainder(w.robots.yaw[0] - yaw0, 2 * math.pi)
+    assert turned == pytest.approx(rates.mean() * DT, rel=1e-9)
