@@ -199,14 +199,12 @@ class HybridFormation(Approach):
                                   w.obstacles, live=~u.failed)
         d = r.pos[:, None, :] - r.pos[None, :, :]
         self.close_pair = bool(((d * d).sum(axis=2) < self.traffic_d2).sum() > self.n)
-        sightings = {}
-        nodes = self.rnodes
-        rel = (r.yaw[None, :] - u.yaw[:, None]).tolist()
-        xs, ys, flags = bx.tolist(), by.tolist(), seen.tolist()
-        for a, node in enumerate(self.unodes):
-            xa, ya, ra = xs[a], ys[a], rel[a]
-            sightings[node] = {nodes[k]: (xa[k], ya[k], ra[k])
-                               for k, f in enumerate(flags[a]) if f}
+        sightings = {node: {} for node in self.unodes}
+        ua, rk = np.nonzero(seen)  # row-major: by UAV, then by robot
+        for a, k, x, y, rel in zip(ua.tolist(), rk.tolist(), bx[ua, rk].tolist(),
+                                   by[ua, rk].tolist(), (r.yaw[rk] - u.yaw[ua]).tolist(),
+                                   strict=True):
+            sightings[self.unodes[a]][self.rnodes[k]] = (x, y, rel)
         self.sons.sense(tick, sightings)
         # what each UAV moved since its last frame: its last command, applied this tick
         self.sons.moved = {self.unodes[a]: (u.vel[a, 0] * DT, u.vel[a, 1] * DT)

@@ -252,11 +252,15 @@ class SoNS:
             nx.set_node_attributes(g, {n: positions(n) for n in g}, "pos")
         return g
 
+    def _live_tree(self) -> nx.Graph:
+        """The confirmed tree without failed nodes."""
+        g = self.graph()
+        g.remove_nodes_from(self.dead)
+        return g
+
     def check_invariants(self) -> None:
         """Raise unless the live tree is a forest of caterpillars with robot leaves."""
-        g = self.graph()
-        g.remove_nodes_from([u for u in self.dead])
-        check_caterpillar(g)
+        check_caterpillar(self._live_tree())
 
     def brains(self) -> list[str]:
         """Live root UAVs, in creation order."""
@@ -264,8 +268,7 @@ class SoNS:
 
     def members(self, root: str) -> set[str]:
         """Nodes of the confirmed tree containing ``root``."""
-        g = self.graph()
-        g.remove_nodes_from(self.dead)
+        g = self._live_tree()
         return nx.node_connected_component(g, root) if root in g else set()
 
     def main_brain(self) -> str | None:
@@ -273,7 +276,8 @@ class SoNS:
         brains = self.brains()
         if len(brains) <= 1:
             return brains[0] if brains else None
-        sizes = {b: len(self.members(b)) for b in brains}
+        g = self._live_tree()  # built once: main_brain runs every tick
+        sizes = {b: len(nx.node_connected_component(g, b)) for b in brains}
         return max(brains, key=lambda b: (sizes[b], -self.rank[b]))
 
     def kill(self, node: str) -> None:
