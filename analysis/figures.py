@@ -193,8 +193,13 @@ def effect_plot(summary: pd.DataFrame, key: str, approaches: Sequence[str],
         Figure title prefix (default: the key's label).
     """
     colors = approach_colors(approaches)
-    xs = sorted(summary[key].unique())
-    spread = (max(xs) - min(xs)) if len(xs) > 1 else 1.0
+    xs = sorted(float(x) for x in summary[key].unique())
+    if np.isfinite(xs).all():
+        at = {x: x for x in xs}
+    else:  # an infinite level (wheel_friction = inf) has no place on a number line
+        at = {x: float(i) for i, x in enumerate(xs)}
+    ticks = list(at.values())
+    spread = (max(ticks) - min(ticks)) if len(xs) > 1 else 1.0
     fig, axes = plt.subplots(1, len(metrics), figsize=(5.0 * len(metrics), 4.2), squeeze=False)
     for ax, metric in zip(axes.flat, metrics, strict=True):
         sub = summary[summary["metric"] == metric]
@@ -206,10 +211,14 @@ def effect_plot(summary: pd.DataFrame, key: str, approaches: Sequence[str],
             dx = (i - (len(approaches) - 1) / 2) * 0.012 * spread
             yerr = np.vstack([a["mean"] - a["ci_lo"], a["ci_hi"] - a["mean"]])
             yerr = np.nan_to_num(yerr, nan=0.0)
-            ax.errorbar(a[key].astype(float) + dx, a["mean"], yerr=yerr, color=colors[appr],
-                        marker="o", markersize=5, capsize=3, linewidth=1.6,
-                        label=approach_label(appr))
-        ax.set_xticks(xs)
+            ax.errorbar(a[key].astype(float).map(at) + dx, a["mean"], yerr=yerr,
+                        color=colors[appr], marker="o", markersize=5, capsize=3,
+                        linewidth=1.6, label=approach_label(appr))
+        if ticks == xs:
+            ax.set_xticks(xs)
+        else:
+            ax.set_xticks(ticks, ["∞" if x == np.inf else "−∞" if x == -np.inf else f"{x:g}"
+                                  for x in xs])
         if len(xs) > 4:  # uneven levels (0, 0.05, 0.1, ...) crowd their labels
             ax.tick_params(axis="x", labelrotation=60, labelsize="small")
         ax.set_xlabel(key_label(key))

@@ -193,6 +193,27 @@ def test_sweep_then_report_end_to_end(tmp_path, capsys):
     assert "report.html" in capsys.readouterr().out
 
 
+def test_report_with_an_infinite_axis_level(tmp_path):
+    """wheel_friction = inf (ideal wheels) is a valid level; its effect plot puts the
+    levels side by side and labels the last one with the infinity sign."""
+    from analysis import figures
+    from commsim.sweep import SweepConfig, run_sweep
+
+    config = SweepConfig(name="inf", base={"approach": "random_walk", "max_ticks": 200},
+                         axes={"wheel_friction": [0.5, float("inf")]}, conditions=[],
+                         replicates=2, out=str(tmp_path / "res"))
+    out = run_sweep(config, workers=1, progress=False)
+    assert cli.main(["report", str(out)]) == 0
+    md = (Path(out) / "report" / "report.md").read_text()
+    assert "Condition wheel_friction=inf" in md
+    from commsim.commands.report import load_results
+
+    sub = analyse(load_results(out)).summary
+    fig = figures.effect_plot(sub, "wheel_friction", ["random_walk"])
+    labels = [t.get_text() for t in fig.axes[0].get_xticklabels()]
+    assert labels == ["0.5", "∞"]
+
+
 def test_reproduce_skips_unregistered_and_reports(tmp_path, capsys):
     design = tmp_path / "tiny.toml"
     design.write_text(TINY)
