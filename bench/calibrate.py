@@ -38,7 +38,7 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=30)
     ap.add_argument("--first-seed", type=int, default=0)
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                    help="scenario fields for every trial (e.g. yaw_rate_step=4.5)")
+                    help="scenario fields for every trial (e.g. wheel_friction=inf)")
     args = ap.parse_args()
     from commsim.commands.run import parse_value
 
