@@ -66,35 +66,32 @@ def _tmp_name(path: Path) -> Path:
     return path.with_name(f".{path.name}.{os.getpid()}.{time.monotonic_ns()}.tmp")
 
 
-def write_table_atomic(table: pa.Table, path: str | Path) -> Path:
-    """Write a Parquet file under a temporary name, fsync it, then rename it into place."""
+def _write_atomic(path: str | Path, mode: str, write) -> Path:
+    """Call ``write(fh)`` on a temporary file, fsync it, then rename it into place."""
     path = Path(path)
     tmp = _tmp_name(path)
     try:
-        with open(tmp, "wb") as fh:
-            pq.write_table(table, fh)
+        with open(tmp, mode) as fh:
+            write(fh)
             fh.flush()
             os.fsync(fh.fileno())
         _sync_replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)
     return path
+
+
+def write_table_atomic(table: pa.Table, path: str | Path) -> Path:
+    """Write a Parquet file under a temporary name, fsync it, then rename it into place."""
+    return _write_atomic(path, "wb", lambda fh: pq.write_table(table, fh))
 
 
 def write_json_atomic(data: dict, path: str | Path) -> Path:
     """Write a JSON file atomically (temp file, fsync, rename)."""
-    path = Path(path)
-    tmp = _tmp_name(path)
-    try:
-        with open(tmp, "w") as fh:
-            json.dump(data, fh, indent=2, default=str)
-            fh.write("\n")
-            fh.flush()
-            os.fsync(fh.fileno())
-        _sync_replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
-    return path
+    def write(fh):
+        json.dump(data, fh, indent=2, default=str)
+        fh.write("\n")
+    return _write_atomic(path, "w", write)
 
 
 # ------------------------------------------------------------------------ part files
