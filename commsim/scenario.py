@@ -38,11 +38,13 @@ def _int(value: Any, path: str, minimum: int | None = 0, allow_none: bool = Fals
     return value
 
 
-def _float(value: Any, path: str, lo: float | None = None, hi: float | None = None) -> float:
+def _float(value: Any, path: str, lo: float | None = None, hi: float | None = None,
+           finite: bool = True) -> float:
     _require(isinstance(value, int | float) and not isinstance(value, bool), path,
              f"must be a number (got {value!r})")
     value = float(value)
-    _require(math.isfinite(value), path, f"must be finite (got {value})")
+    if finite:
+        _require(math.isfinite(value), path, f"must be finite (got {value})")
     if lo is not None:
         _require(value >= lo, path, f"must be >= {lo} (got {value})")
     if hi is not None:
@@ -272,9 +274,8 @@ class Scenario:
             _require(abs(v / 0.25 - round(v / 0.25)) < 1e-9, name,
                      f"must be a multiple of the 0.25 m cell (got {v})")
         _int(self.cluster_max, "cluster_max", 1)
-        _require(isinstance(self.wheel_friction, int | float)
-                 and not isinstance(self.wheel_friction, bool) and self.wheel_friction > 0,
-                 "wheel_friction", f"must be a number > 0 or inf (got {self.wheel_friction!r})")
+        mu = _float(self.wheel_friction, "wheel_friction", finite=False)
+        _require(mu > 0, "wheel_friction", f"must be > 0 or inf (got {mu})")
         _require(isinstance(self.options, dict), "options", "must be a table")
         self.faults.validate(self.robots)
         self.network.validate()
