@@ -41,6 +41,7 @@ WHEEL_LOAD = ROBOT_MASS * GRAVITY / 4  # N: two wheels and two casters share the
 DEFAULT_WHEEL_FRICTION = 1.0  # dynamics3d default friction, combined by product: 1 x 1
 
 
+@njit(cache=True)
 def body_velocity(left: float, right: float) -> tuple[float, float]:
     """(v m/s, w rad/s) of wheel command (L, R) rad/s.
 
@@ -99,8 +100,7 @@ def integrate(pos, yaw, wheels, frozen, dt, speed, omega, friction):
             speed[k] = 0.0
             omega[k] = 0.0
             continue
-        v_cmd = WHEEL_RADIUS * (wheels[k, 0] + wheels[k, 1]) * 0.5
-        w_cmd = WHEEL_RADIUS * (wheels[k, 1] - wheels[k, 0]) / AXLE_TRACK
+        v_cmd, w_cmd = body_velocity(wheels[k, 0], wheels[k, 1])
         v, w = _traction_step(speed[k], omega[k], v_cmd, w_cmd, jmax)
         if v == v_cmd and w == w_cmd:  # reached in the first substep: one arc
             _arc(pos, yaw, k, v, w, dt)
