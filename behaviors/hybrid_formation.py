@@ -49,6 +49,7 @@ from typing import Any
 import numpy as np
 
 from commsim.config.options import Option
+from commsim.config.scenario import STUDY_FIELD
 from commsim.engine.approach import Approach, Installation
 from commsim.engine.registry import register
 from commsim.physics.camera import detect_all
@@ -76,7 +77,7 @@ from .formation.brain import (
     led_lines,
     sweep_for,
 )
-from .formation.constants import SMALL_N, WARMUP_TICKS
+from .formation.constants import ASSEMBLY_WAIT, SMALL_N, WARMUP_TICKS
 from .formation.drive import (
     ADJUST_PX,
     ROBOT_DEADBAND_PX,
@@ -88,7 +89,13 @@ from .formation.drive import (
 from .formation.meter import SAMPLE_EVERY, HierarchyMeter
 from .formation.reflection import SOUTH_EXIT, FormationBoundary, south_exit_every_pass
 from .formation.robot import DRIVE_DECAY, FormationRules, parse_orders, prox_rows
-from .formation.slots import SLOT_SPACING, formation_slots_px, rank_sizes, start_box
+from .formation.slots import (
+    SLOT_SPACING,
+    detour,
+    formation_slots_px,
+    rank_sizes,
+    start_box,
+)
 from .placement import scatter
 from .rules import RandomWalkRules
 
@@ -153,6 +160,11 @@ class HybridFormation(Approach):
                                        "a balanced tree", choices=SHAPES),
         "branching": Option(DEFAULT_BRANCHING, "UAV children per UAV of the balanced tree",
                             minimum=2),
+        "assembly_wait": Option(None, "ticks the brain may wait after the initialisation "
+                                      "until every slot of its tree is filled (0: it leaves "
+                                      "at tick 1000, as the original's fixed initialisation; "
+                                      f"default: 0 on the study's 4 m field, {ASSEMBLY_WAIT} "
+                                      "on larger fields)", kind=int, minimum=0),
     }
 
     # ------------------------------------------------------------------ construction
@@ -284,7 +296,16 @@ class HybridFormation(Approach):
         self.fallback_ticks = 0
         self.brain_failed_at: int | None = None
         self.reform_ticks = -1
+        self._extent: list = [None, (0.0, 0.0)]
+        """The last slot table seen by :meth:`_ranks_x` and its rank extent."""
         self.fixed = self.opts["fixed_end"] and self._original()
+        wait = self.opts["assembly_wait"]
+        if wait is None:
+            wait = ASSEMBLY_WAIT if sim.scenario.field_width > STUDY_FIELD else 0
+        self.wait_until = self.warmup_ticks + wait
+        """Last tick a brain waits at the start for its formation to be assembled."""
+        self.left_at: int | None = None
+        """Tick the line left the start (the first tick of travel)."""
         if not self.tall:
             return Installation(self.sons)
         # the tree's links span up to half the line: every node's radio spans the field
@@ -413,6 +434,8 @@ class HybridFormation(Approach):
     def _brain_motion(self, a: int, tick: int) -> None:
         u = self.sim.world.uavs
         sweep = self.sweeps[a]
+        if self.left_at is None and tick >= sweep.start_tick:
+            self._hold_start(a, sweep, tick)
         vx, vy = sweep.sense(self.cameras[a], u.pos[a, 0], u.pos[a, 1], u.z[a], u.yaw[a],
                              self.leds, tick)
         if sweep.just_reversed:
@@ -430,6 +453,21 @@ class HybridFormation(Approach):
         elif d > 0:
             st.origin = (0.0, 0.0)
         u.vel[a] = (vx, vy, 0.0)
+
+    def _hold_start(self, a: int, sweep: BrainSweep, tick: int) -> None:
+        """The brain leaves the start once its tree is assembled (every slot and branch
+        held, as the reports say) or its wait is over; until then its sweep is postponed.
+
+        The original's fixed 1000-tick initialisation assembles its 8 robots well in time;
+        at scale spares may still be metres from their slots, and a robot that has to
+        reach a slot moving at its own average speed falls behind for good (derived).
+        """
+        node = self.unodes[a]
+        if (tick < self.wait_until and self.sons.uav[node].parent is None
+                and not self.sons.assembled(node)):
+            sweep.postpone(tick)
+            return
+        self.left_at = tick
 
     def _child_motion(self, a: int, parent: str, inbox) -> None:
         vec = None
@@ -493,6 +531,7 @@ class HybridFormation(Approach):
         target_of = self.sons.target_of
         table = self.sons.slots(node)
         robots, px, rel, slot = [], [], [], []
+        crossing = []  # robots on their way across the line: not in a lane, no nudges
         for c, ch in st.children.items():
             if ch.kind == UAV:
                 self._drive_uav(a, node, c, ch, snap)
@@ -508,6 +547,9 @@ class HybridFormation(Approach):
                 t = t[1] if t is not None else None
             else:
                 t = target_of(node, c)
+            if t is not None and abs(t[1] - by) > SLOT_SPACING:  # pass behind the line
+                t = detour((bx, by), t, *self._ranks_x(table), direction)
+                crossing.append(len(robots))
             robots.append(c)
             px.append((bx / mpp, by / mpp))
             rel.append(ryaw)
@@ -522,6 +564,8 @@ class HybridFormation(Approach):
                     del stamps[t]
             vecs, nudges, dists = self.driver_of[a].drive_lists(px, rel, slot, direction,
                                                                 not shifting)
+            for i in crossing:
+                nudges[i] = 0
             # every message in the order of one send each; runs of drives in one call
             send_many, start = net.send_many, 0
             for i, nudge in enumerate(nudges):
@@ -538,6 +582,15 @@ class HybridFormation(Approach):
         self._traffic(a, node, is_brain, direction)
         if shifting and seen:
             net.send_many(node, list(seen), "normal")
+
+    def _ranks_x(self, table: dict) -> tuple[float, float]:
+        """Body x of the rearmost and foremost robot slot of a slot table (memoised by
+        table: a UAV's table changes only with its gene, holders or origin)."""
+        memo = self._extent
+        if memo[0] is not table:
+            xs = [t[0] for kind, t in table.values() if kind != UAV] or [0.0]
+            memo[:] = [table, (min(xs), max(xs))]
+        return memo[1]
 
     def _drive_uav(self, a: int, node: str, c: str, ch, snap) -> None:
         t = self.sons.target_of(node, c)
@@ -558,8 +611,9 @@ class HybridFormation(Approach):
         Not during the warm-up unless ``warmup_traffic_rule``: "avoid2" acts only after
         tick 1000 (5.3.6), and a lone "avoid" (stop) then jams robots packed at the start.
         """
-        if self.sim.tick <= self.warmup_ticks and not self.opts["warmup_traffic_rule"]:
-            return
+        if ((self.sim.tick <= self.warmup_ticks or self.left_at is None)
+                and not self.opts["warmup_traffic_rule"]):
+            return  # the initialisation lasts until the line leaves (a waiting brain)
         if not is_brain and direction < 0 and not self.opts["fix_traffic_rule_south"]:
             return
         seen = self.sons.seen[node]

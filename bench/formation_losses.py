@@ -301,6 +301,7 @@ def run(approach: str, robots: int, seed: int, options: dict | None = None) -> d
             "rho": s["rho"], "T": s["T"], "ticks": sim.tick,
             "tps": sim.tick / (time.perf_counter() - t0),
             "fallback_robots": s.get("fallback_robots"), "events": probe.events,
+            "start_wait": (getattr(sim.approach, "left_at", None) or sim.warmup) - sim.warmup,
             **probe.summary()}
 
 
@@ -330,6 +331,7 @@ def main() -> None:
             causes = collections.Counter(e.get("why", e["cause"]) for e in t["events"])
             print(f"N={n:4d} seed={seed:3d} alpha={t['alpha']:6.2f} rho={t['rho']:7.2f} "
                   f"T={t['T']:6d} fallen={t['fallback_robots']} depth={t['max_depth']} "
+                  f"wait={t['start_wait']} "
                   f"{t['tps']:6.0f} t/s causes={dict(causes)}", flush=True)
             if args.snapshots:
                 for snap in t.get("snapshots", []):

@@ -210,6 +210,27 @@ class BrainSweep:
         self.detections: list[int] = []
         self._leds = None
 
+    def postpone(self, tick: int) -> None:
+        """Hold the start until ``tick + 1`` (a brain waiting for its formation): the first
+        pass and the rear-detection delay start that much later.
+
+        Parameters
+        ----------
+        tick : int
+            The current tick; nothing changes if the sweep starts after it anyway.
+
+        Examples
+        --------
+        >>> b = BrainSweep([714], FRONT_WINDOW_HYBRID, REAR_WINDOW_HYBRID)
+        >>> b.postpone(1000); b.command(1000, False, False), b.command(1001, False, False)
+        ((0.0, 0.0), (0.07, 0.0))
+        """
+        shift = tick + 1 - self.start_tick
+        if shift > 0:
+            self.start_tick += shift
+            self.pass_start_tick += shift
+            self.rear_after += shift
+
     @property
     def done(self) -> bool:
         """The last pass has ended and the final hover is complete."""

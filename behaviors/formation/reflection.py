@@ -136,8 +136,8 @@ class FormationBoundary:
         int
             How many robots were turned (0 before ``start`` or with nobody outside).
         """
-        if tick < self.start:
-            return 0
+        if tick < self.start + self.sweep.start_tick - WARMUP_TICKS:
+            return 0  # REFLECT_FROM ticks after the line leaves (a waiting brain: later)
         if len(pos) <= SMALL_N and not any(
                 x > half_w or x < -half_w or y > half_h or y < -half_h for x, y in pos.tolist()):
             return 0  # nobody is outside: skip the array calls (no draws either way)

@@ -15,7 +15,7 @@ from commsim.physics.field import CELL, Field
 
 __all__ = [
     "CENTRALIZED_SLOTS_PX_8", "SLOT_SPACING", "as_rows", "assign_by_columns",
-    "assign_nearest_first", "columns_across", "formation_slots_px", "formation_width",
+    "assign_nearest_first", "columns_across", "detour", "formation_slots_px", "formation_width",
     "lane_centres", "line_abreast_offsets", "line_abreast_px", "rank_sizes", "slot_world",
     "start_box",
 ]
@@ -435,3 +435,46 @@ def start_box(fld: Field, lane_x: float, width: float, y_band: tuple[float, floa
     x0 = max(lane_x - width / 2, -fld.half_w) + margin
     x1 = min(lane_x + width / 2, fld.half_w) - margin
     return x0, x1, -fld.half_h - y_band[0], -fld.half_h - y_band[1]
+
+
+def detour(robot: tuple[float, float], target: tuple[float, float], x_rear: float,
+           x_front: float, direction: int, spacing: float = SLOT_SPACING
+           ) -> tuple[float, float]:
+    """Where a robot more than one slot away along the line heads first: one slot behind
+    the formation's rearmost rank, level with its target, so that it passes behind the
+    robots already in their slots instead of through them (a scaling choice; robots
+    travelling along the line ran into slotted robots and were stopped there for good by
+    the traffic rule, docs/model.md, "Formations at any size").
+
+    Parameters
+    ----------
+    robot, target : tuple of float
+        The robot and its target in the parent's body frame (m; x along the travel axis,
+        y across it).
+    x_rear, x_front : float
+        The body x of the parent's rearmost and foremost robot slots (m), for travel along
+        +x.
+    direction : int
+        +1 while the formation travels along body +x, -1 when reversed (then the rear is
+        on the +x side).
+    spacing : float, default SLOT_SPACING
+        The slot pitch (m): one slot along y is near enough to head straight in, and the
+        detour runs one pitch behind the rearmost rank.
+
+    Returns
+    -------
+    tuple of float
+        The target itself when the robot is within one pitch of it across the line, else
+        the waypoint behind the formation at the target's y.
+
+    Examples
+    --------
+    >>> detour((0.0, 0.1), (0.0, -0.5), 0.0, 0.0, 1), detour((0.0, 0.1), (0.0, 0.0), 0.0, 0.0, 1)
+    ((-0.25, -0.5), (0.0, 0.0))
+    >>> detour((0.0, 0.1), (0.0, -0.5), -0.25, 0.0, -1)
+    (0.25, -0.5)
+    """
+    if abs(target[1] - robot[1]) <= spacing:
+        return target
+    x = x_rear - spacing if direction > 0 else x_front + spacing
+    return x, target[1]

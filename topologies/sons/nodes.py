@@ -28,13 +28,16 @@ class Child:
     spare: int = 0
     """UAV children: robots it holds without a slot, from the last report."""
     point: tuple[float, float] | None = None
-    """Robot children handed up to the parent: where to drive it (own body frame)."""
+    """Robot children handed up to the parent: where to drive it (own body frame); handed
+    straight to a child UAV's slot: that slot (the child's body frame)."""
     hold: tuple[float, float] | None = None
     """Robot children without a slot or a hand-off (spares): the body-frame place they
     keep, so that they move with the formation and stay in view."""
     own: int = 0
     """UAV children: how many of the reported needs are its own unfilled slots (the rest
     are its sub-tree's)."""
+    complete: bool = False
+    """UAV children: whether its sub-tree reported every slot and branch held."""
     told: tuple | None = None
     """UAV children: the (brain, heirs) last sent in "brain" (sent again on change)."""
 

@@ -221,9 +221,10 @@ class SoNS(LinksMixin, ElectionMixin, PoseMixin, SlotsMixin, RebalanceMixin):
 
     def _report(self, u: str) -> tuple:
         """reportForDuty payload: sightings, unfilled robot slots of the sub-tree (own
-        first), spare robots, and how many of those slots are its own."""
+        first), spare robots, how many of those slots are its own, and whether its whole
+        sub-tree is assembled (:meth:`~.slots.SlotsMixin.assembled`)."""
         need, own = self._need(u, with_own=True)
-        return self.seen[u], need, self._spare(u), own
+        return self.seen[u], need, self._spare(u), own, self.assembled(u)
 
     def _drop_child(self, st: UavNode, c: str) -> None:
         ch = st.children.pop(c, None)
@@ -248,7 +249,7 @@ class SoNS(LinksMixin, ElectionMixin, PoseMixin, SlotsMixin, RebalanceMixin):
                 if pose is None:
                     ch.lost += 1
                 else:
-                    ch.lost, ch.pose, ch.need, ch.spare, ch.own = 0, pose, *rep[1:4]
+                    ch.lost, ch.pose, ch.need, ch.spare, ch.own, ch.complete = 0, pose, *rep[1:5]
             if ch.lost >= LOST_TICKS:
                 gone.append(c)
         for c in gone:

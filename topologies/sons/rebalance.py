@@ -38,19 +38,26 @@ class RebalanceMixin:
         less its spare robots."""
         st = self.uav[u]
         spare = 0
-        busy = set()
+        flight: dict[str, int] = {}
         for ch in st.children.values():
             if ch.kind == ROBOT and ch.key is None:
                 if ch.handoff is None:
                     spare += 1
                 else:
-                    busy.add(ch.handoff)
+                    flight[ch.handoff] = flight.get(ch.handoff, 0) + 1
         free = [(t, True) for k, (kd, t) in self.slots(u).items()
                 if kd == ROBOT and k not in st.holder]
         for v, ch in st.children.items():
-            if ch.kind == UAV and ch.need and v not in busy:
-                free.extend((self._in_frame(ch, p), i < ch.own) for i, p in enumerate(ch.need))
+            if ch.kind == UAV and ch.need:
+                served = flight.get(v, 0)  # the first needs are those on their way
+                free.extend((self._in_frame(ch, p), i < ch.own)
+                            for i, p in enumerate(ch.need) if i >= served)
         return free[spare:] if spare < len(free) else []
+
+    def _direct(self, u: str, ch) -> int:
+        """How many of child UAV ``ch``'s needs ``u`` drives spares to directly: all of
+        them when ``u`` sees far, else the child's own unfilled slots (0: relay)."""
+        return len(ch.need) if self.sees_far(u) else min(ch.own, len(ch.need))
 
     def _need(self, u: str, with_own: bool = False):
         """The points of :meth:`_needs`; with ``with_own``, also how many are ``u``'s own
@@ -136,41 +143,104 @@ class RebalanceMixin:
     def _rebalance(self, u: str) -> None:
         """Hand spare robots down to child UAVs whose sub-trees need them.
 
-        A need of the child itself gets the spare nearest to it, driven to that slot. A
-        need deeper in the child's sub-tree is served by a relay: ``u`` hands down its
-        robot nearest to the child (usually one of its own slotted robots, which the spare
-        replaces), the child passes its own nearest one on in turn, and so on, so that
-        every robot moves about one cell while the surplus travels the whole spine (a
+        Needs that ``u`` can drive to directly (the child's own unfilled slots; every
+        need, for a UAV that sees far) are matched with the free spares nearest-first over
+        all (spare, need) pairs, one spare per need, each driven to its slot. A need
+        deeper in a low child's sub-tree is served by a relay, one at a time: ``u`` hands
+        down its robot nearest to the child (usually one of its own slotted robots, which
+        the spare replaces), the child passes its own nearest one on in turn, and so on, so
+        that every robot moves about one cell while the surplus travels the whole spine (a
         scaling choice: a spare driven straight to a slot several UAVs away leaves the
         view of the UAV that drives it).
         """
         st = self.uav[u]
-        spare = [c for c, ch in st.children.items() if ch.kind == ROBOT and ch.key is None]
+        kids = st.children
+        spare = [c for c, ch in kids.items() if ch.kind == ROBOT and ch.key is None]
+        flight: dict[str, list[str]] = {}
         for c in spare:
-            h = st.children[c].handoff
-            if h is not None and h not in st.children and h != st.parent:
-                st.children[c].handoff = None
-            elif h is not None and h != st.parent and not st.children[h].need:
-                # the child no longer needs it (filled otherwise): a spare again, free
-                # for another need (else it waits for that child forever)
-                st.children[c].handoff = st.children[c].hold = None
-                self._send(u, c, "assign", None)
+            h = kids[c].handoff
+            if h is not None and h not in kids and h != st.parent:
+                kids[c].handoff = kids[c].point = None
+            elif h is not None and h != st.parent:
+                flight.setdefault(h, []).append(c)
+        for h, going in flight.items():
+            to = kids[h]
+            direct = self._direct(u, to)
+            allowed = direct if direct else (1 if to.need else 0)
+            if len(going) > allowed:
+                # the child no longer needs them all (filled otherwise): the farthest
+                # become spares again, free for another need (else they wait for that
+                # child forever)
+                going.sort(key=lambda c: -_d2(kids[c].pose, to.pose))
+                for c in going[:len(going) - allowed]:
+                    kids[c].handoff = kids[c].hold = kids[c].point = None
+                    self._send(u, c, "assign", None)
+                going = flight[h] = going[len(going) - allowed:]
+            if direct:  # the needs left, nearest-first (one may have been filled otherwise)
+                self._match(u, going, to, range(direct))
         self._ask_spares(u)
-        busy = {st.children[c].handoff for c in spare}
-        for v, ch in st.children.items():
-            if ch.kind != UAV or not ch.need or v in busy:
+        free = [c for c in spare if kids[c].handoff is None]
+        if not free:
+            return
+        order = {v: n for n, v in enumerate(kids)}
+        pairs, relays = [], []
+        for v, ch in kids.items():
+            if ch.kind != UAV or not ch.need:
                 continue
-            free = [c for c in spare if st.children[c].handoff is None]
+            direct = self._direct(u, ch)
+            served = len(flight.get(v, ()))
+            if not direct:
+                if not served:
+                    relays.append(v)
+                continue
+            for i in range(served, direct):
+                t = self._in_frame(ch, ch.need[i])
+                pairs.extend((_d2(kids[c].pose, t), order[v], i, order[c], c, v)
+                             for c in free)
+        taken_c, taken_n = set(), set()
+        for _, _, i, _, c, v in sorted(pairs):
+            if c in taken_c or (v, i) in taken_n:
+                continue
+            taken_c.add(c)
+            taken_n.add((v, i))
+            kids[c].handoff, kids[c].hold, kids[c].point = v, None, kids[v].need[i]
+            self._send(u, c, "assign", v)
+        free = [c for c in free if c not in taken_c]
+        for v in relays:
             if not free:
                 return
-            if ch.own > 0 or self.sees_far(u):  # driven all the way, in view all the way
-                tx, ty = self._in_frame(ch, ch.need[0])
-                best = min(free, key=lambda c: _d2(st.children[c].pose, (tx, ty)))
-            else:  # a relay: the robot nearest the child goes, the spare takes its slot
-                robots = [c for c, k in st.children.items() if k.kind == ROBOT
-                          and k.handoff is None and c in self.seen[u]] or free
-                best = min(robots, key=lambda c: _d2(st.children[c].pose, ch.pose))
-                self._release_slot(st, best)
-            spare = [c for c in spare if c != best]
-            st.children[best].handoff, st.children[best].hold = v, None
+            ch = kids[v]
+            # a relay: the robot nearest the child goes, the spare takes its slot
+            robots = [c for c, k in kids.items() if k.kind == ROBOT
+                      and k.handoff is None and c in self.seen[u]] or free
+            best = min(robots, key=lambda c: _d2(kids[c].pose, ch.pose))
+            self._release_slot(st, best)
+            free = [c for c in free if c != best]
+            kids[best].handoff, kids[best].hold, kids[best].point = v, None, None
             self._send(u, best, "assign", v)
+
+    def _match(self, u: str, robots: list[str], to, needs) -> None:
+        """Keep each of ``robots`` (handed to child UAV ``to``) pointed at one of its needs
+        ``needs`` (indices): a robot whose slot is still needed keeps it, the others take
+        the needs left, nearest-first."""
+        kids = self.uav[u].children
+        wanted = [to.need[i] for i in needs]
+        kept, lost = set(), []
+        for c in robots:
+            p = kids[c].point
+            if p in wanted and p not in kept:
+                kept.add(p)
+            else:
+                lost.append(c)
+        if not lost:
+            return
+        left = [p for p in wanted if p not in kept]
+        pairs = sorted((_d2(kids[c].pose, self._in_frame(to, p)), k, j)
+                       for j, c in enumerate(lost) for k, p in enumerate(left))
+        done_r, done_p = set(), set()
+        for _, k, j in pairs:
+            if j in done_r or k in done_p:
+                continue
+            done_r.add(j)
+            done_p.add(k)
+            kids[lost[j]].point = left[k]

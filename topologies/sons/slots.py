@@ -13,11 +13,14 @@ import math
 from ..gene import ROBOT, UAV, Branch
 from .nodes import UavNode
 
-__all__ = ["ADOPT_REACH", "SlotsMixin"]
+__all__ = ["ADOPT_REACH", "ASSEMBLED_REACH", "SlotsMixin"]
 
 ADOPT_REACH = 0.75
 """A parent adopts the robot slots of an empty UAV branch within this across-track reach
 (m): inside the 0.86 m camera half-width with a margin for tracking (new, derived)."""
+ASSEMBLED_REACH = 0.125
+"""A robot is in its slot for :meth:`SlotsMixin.assembled` within half a slot pitch of it
+(m): inside its own cell (new, derived)."""
 
 
 class SlotsMixin:
@@ -106,8 +109,8 @@ class SlotsMixin:
             return ch.point
         if ch.handoff is not None and ch.handoff in st.children:
             to = st.children[ch.handoff]
-            if to.need and (to.own > 0 or self.sees_far(u)):  # the slot itself
-                nx_, ny_ = to.need[0]
+            if ch.point is not None:  # the slot it was matched with (child's frame)
+                nx_, ny_ = ch.point
                 x, y, phi = to.pose
                 c_, s_ = math.cos(phi), math.sin(phi)
                 return x + c_ * nx_ - s_ * ny_, y + s_ * nx_ + c_ * ny_
@@ -185,3 +188,39 @@ class SlotsMixin:
         """
         st = self.uav[u]
         return sum(1 for k, (kd, _) in self.slots(u).items() if kd == ROBOT and k not in st.holder)
+
+    def assembled(self, u: str) -> bool:
+        """Whether ``u``'s sub-tree holds its whole gene: every robot slot and UAV branch
+        of ``u`` has its child, and every UAV child reported its own sub-tree assembled.
+
+        A brain leaves the start only when this holds (or its wait is over): robots that
+        are still on their way when the line leaves follow a target that moves as fast as
+        they do, and may never reach it. A robot holds its slot once it is within
+        :data:`ASSEMBLED_REACH` of it (as last seen).
+
+        Parameters
+        ----------
+        u : str
+            A UAV id.
+
+        Returns
+        -------
+        bool
+            False while a slot is free or its robot is further than
+            :data:`ASSEMBLED_REACH` from it, a UAV branch is empty or a UAV child's last
+            report said its sub-tree was not assembled.
+        """
+        st = self.uav[u]
+        if self.free_robot_slots(u) or self._free_uav_branches(u) > 0:
+            return False
+        slots = self.slots(u)
+        r2 = ASSEMBLED_REACH * ASSEMBLED_REACH
+        for ch in st.children.values():
+            if ch.kind == UAV:
+                if not ch.complete:
+                    return False
+            elif ch.key is not None:
+                tx, ty = slots[ch.key][1]
+                if (ch.pose[0] - tx) ** 2 + (ch.pose[1] - ty) ** 2 > r2:
+                    return False  # held, but not there yet
+        return True
