@@ -73,11 +73,12 @@ from .formation.brain import (
     FRONT_WINDOW_HYBRID,
     REAR_WINDOW_HYBRID,
     BrainSweep,
+    assembly_wait,
     brain_start,
     led_lines,
     sweep_for,
 )
-from .formation.constants import ASSEMBLY_WAIT, SMALL_N, WARMUP_TICKS
+from .formation.constants import SMALL_N, WARMUP_TICKS
 from .formation.drive import (
     ADJUST_PX,
     ROBOT_DEADBAND_PX,
@@ -100,8 +101,8 @@ from .placement import scatter
 from .rules import RandomWalkRules
 
 __all__ = ["CHILD_START_DY", "FIXED_END_STEP", "JOIN_RADIUS", "MIN_OBSTACLE", "MIN_ROBOT",
-           "ORIGINAL_UAV_XY", "SHAPES", "STAMP_KEEP", "START_BAND", "UAV_SPEED", "UAV_YAW",
-           "UAV_Z", "HybridFormation"]
+           "ORIGINAL_UAV_XY", "SHAPES", "STAMP_KEEP", "START_BAND", "TAG_MARGIN", "UAV_SPEED",
+           "UAV_YAW", "UAV_Z", "HybridFormation"]
 
 UAV_Z = 0.3
 """Body altitude of the hybrid UAVs (reference 5.3.1)."""
@@ -124,6 +125,9 @@ then: the age is a lower bound beyond this latency)."""
 JOIN_RADIUS = 0.25
 """In the balanced tree a parent takes a reporting UAV into a free branch within half a
 cell of it in the warm-up (every UAV starts on its own branch; a derived choice)."""
+TAG_MARGIN = 0.014
+"""Half the diagonal of a robot's 2 cm tag (m): a tag is seen whole only this far inside
+the footprint's edges (reference 5.0)."""
 SHAPES = ("caterpillar", "tree")
 """How the UAVs of the hybrid are linked (option ``shape``)."""
 FIXED_END_STEP = 4101
@@ -160,11 +164,17 @@ class HybridFormation(Approach):
                                        "a balanced tree", choices=SHAPES),
         "branching": Option(DEFAULT_BRANCHING, "UAV children per UAV of the balanced tree",
                             minimum=2),
+        "keep_hidden": Option(None, "a UAV keeps an unseen robot child that cannot have left "
+                                    "its view (an obstacle hides its tag) and drives it from "
+                                    "where it was last seen (false: dismissed after 3 unseen "
+                                    "ticks, as the original; default: false on the study's "
+                                    "4 m field, true on larger fields)", kind=bool),
         "assembly_wait": Option(None, "ticks the brain may wait after the initialisation "
                                       "until every slot of its tree is filled (0: it leaves "
                                       "at tick 1000, as the original's fixed initialisation; "
-                                      f"default: 0 on the study's 4 m field, {ASSEMBLY_WAIT} "
-                                      "on larger fields)", kind=int, minimum=0),
+                                      "default: 0 on the study's 4 m field, on larger fields "
+                                      "the time to cross the formation at 0.07 m/s)",
+                                kind=int, minimum=0),
     }
 
     # ------------------------------------------------------------------ construction
@@ -299,9 +309,15 @@ class HybridFormation(Approach):
         self._extent: list = [None, (0.0, 0.0)]
         """The last slot table seen by :meth:`_ranks_x` and its rank extent."""
         self.fixed = self.opts["fixed_end"] and self._original()
+        keep = self.opts["keep_hidden"]
+        self.keep_hidden = sim.scenario.field_width > STUDY_FIELD if keep is None else keep
+        """Whether UAVs keep unseen robot children that must still be in their view."""
+        if self.keep_hidden:
+            for a in range(self.m):
+                self._set_hidden_view(a)
         wait = self.opts["assembly_wait"]
         if wait is None:
-            wait = ASSEMBLY_WAIT if sim.scenario.field_width > STUDY_FIELD else 0
+            wait = assembly_wait(self.width) if sim.scenario.field_width > STUDY_FIELD else 0
         self.wait_until = self.warmup_ticks + wait
         """Last tick a brain waits at the start for its formation to be assembled."""
         self.left_at: int | None = None
@@ -324,10 +340,18 @@ class HybridFormation(Approach):
         self.low[a] = not high
         self.high_uavs = np.flatnonzero(~self.low)
         node = self.unodes[a]
+        if getattr(self, "keep_hidden", False):
+            self._set_hidden_view(a)
         if high:
             self.sons.recruit_reach[node] = LOW_REACH
         else:
             self.sons.recruit_reach.pop(node, None)
+
+    def _set_hidden_view(self, a: int) -> None:
+        """Tell the SoNS where UAV ``a`` sees a whole tag (its footprint less the tag's
+        half diagonal), so that it keeps robot children hidden inside it."""
+        hx, hy, disc = self.cameras[a].footprint(float(self.sim.world.uavs.z[a]))
+        self.sons.view[self.unodes[a]] = (hx - TAG_MARGIN, hy - TAG_MARGIN, disc)
 
     def _follow_branch(self, a: int) -> None:
         """A UAV that holds a branch of the gene flies at that branch's altitude, the brain
@@ -540,7 +564,9 @@ class HybridFormation(Approach):
                 continue
             sc = seen.get(c)
             if sc is None:
-                continue
+                if not (ch.lost and self.keep_hidden and self.sons.hidden(node, ch)):
+                    continue
+                sc = ch.pose  # hidden by an obstacle: driven from where it was last seen
             bx, by, ryaw = sc
             if ch.key is not None:  # target_of's common case, without the call
                 t = table.get(ch.key)

@@ -22,8 +22,8 @@ __all__ = [
     "HOVER1", "HOVER2", "HOVER_AFTER", "HOVER_BEFORE", "LED_SPACING", "LED_Z",
     "NORTH_LINE_OFFSET", "REARM_TICKS", "REAR_ENABLE_AFTER", "REAR_WINDOW_CENTRALIZED",
     "REAR_WINDOW_HYBRID", "SHIFT", "SOUTH_LINE_OFFSET", "SWEEP_SPEED", "TRAVEL",
-    "BrainSweep", "border_seen", "brain_start", "led_lines", "led_u", "shift_ticks",
-    "sweep_for",
+    "BrainSweep", "assembly_wait", "border_seen", "brain_start", "led_lines", "led_u",
+    "shift_ticks", "sweep_for",
 ]
 
 SWEEP_SPEED = 0.07
@@ -381,6 +381,32 @@ def sweep_for(n: int, fld: Field, front: tuple[float, float],
     lanes = lane_centres(n, fld)
     shifts = [shift_ticks(a - b) for a, b in zip(lanes[:-1], lanes[1:], strict=True)]
     return BrainSweep(shifts, front, rear), lanes, formation_width(n, fld.width)
+
+
+def assembly_wait(width: float, speed: float = SWEEP_SPEED) -> int:
+    """Ticks a brain may wait at the start for its formation: as long as a robot takes to
+    cross the whole formation at the line's speed, which is also a following robot's
+    average speed (reference 5.3.4; a bound, derived: a formation that is assembled
+    leaves at once).
+
+    Parameters
+    ----------
+    width : float
+        The formation's width (m).
+    speed : float, default SWEEP_SPEED
+        0.07 m/s.
+
+    Returns
+    -------
+    int
+        Ticks (25 per second).
+
+    Examples
+    --------
+    >>> assembly_wait(8.0), assembly_wait(32.0)
+    (2857, 11429)
+    """
+    return shift_ticks(width, speed)
 
 
 def brain_start(fld: Field, lanes: np.ndarray) -> tuple[float, float]:

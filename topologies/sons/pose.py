@@ -1,4 +1,5 @@
-"""Where a child UAV is: its pose from the robots both UAVs see (reference 6).
+"""Where a child is: a child UAV's pose from the robots both UAVs see (reference 6), and
+whether an unseen robot child must still be inside its parent's view.
 
 "Two UAVs can communicate if they can see the same ground robot": the parent computes a
 reporting child's relative pose from the tags of the robots both see.
@@ -10,7 +11,11 @@ import math
 
 from .nodes import Child, Sighting
 
-__all__ = ["PoseMixin"]
+__all__ = ["HIDDEN_DRIFT", "PoseMixin"]
+
+HIDDEN_DRIFT = (0.10 + 0.14) * 0.04
+"""How far (m) an unseen robot can get across its parent's view in one tick: a robot's
+top speed plus a UAV's, over one 0.04 s tick."""
 
 
 class PoseMixin:
@@ -52,6 +57,33 @@ class PoseMixin:
             mx, my = self.moved.get(u, (0.0, 0.0))
             x, y = x - mx, y - my
         return x, y, phi
+
+    def hidden(self, u: str, ch: Child) -> bool:
+        """Whether robot child ``ch`` of ``u``, unseen for ``ch.lost`` ticks, must still be
+        inside ``u``'s view: it was last seen further inside than it and ``u`` can have
+        moved apart since (:data:`HIDDEN_DRIFT` per tick), so an obstacle hides its tag.
+
+        Only for UAVs given a view (:attr:`view`); the others give a robot up after
+        ``LOST_TICKS`` unseen ticks whatever its place, as the original does.
+
+        Parameters
+        ----------
+        u : str
+            The parent UAV's id.
+        ch : Child
+            The robot child, with its last sighting in ``pose``.
+
+        Returns
+        -------
+        bool
+        """
+        view = self.view.get(u)
+        if view is None or not ch.lost:
+            return False
+        hx, hy, disc = view
+        x, y = ch.pose[0], ch.pose[1]
+        margin = min(hx - abs(x), hy - abs(y), disc - math.hypot(x, y))
+        return margin > ch.lost * HIDDEN_DRIFT
 
     @staticmethod
     def _in_frame(ch: Child, point: tuple[float, float]) -> tuple[float, float]:

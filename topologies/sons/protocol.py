@@ -92,6 +92,13 @@ class SoNS(LinksMixin, ElectionMixin, PoseMixin, SlotsMixin, RebalanceMixin):
         self.join_radius = join_radius
         """In the warm-up a parent takes a reporting UAV only into a free branch this close
         to it (m); None: any free branch (the nearest reporters first)."""
+        self._column_memo: dict[str, tuple] = {}
+        """UAV -> (slot table, its multi-rank columns), for the rank swap."""
+        self.view: dict[str, tuple[float, float, float]] = {}
+        """UAV -> half extents (body x, body y) and disc radius (m) of where it sees a tag:
+        such a UAV keeps an unseen robot child that cannot have left its view
+        (:meth:`~.pose.PoseMixin.hidden`); UAVs not listed give it up after
+        ``LOST_TICKS`` ticks."""
         self.recruit_reach = dict(recruit_reach or {})
         """UAV -> how far (m) from its own place and its free UAV branches it recruits
         robots (UAVs not listed recruit every robot they see)."""
@@ -250,7 +257,7 @@ class SoNS(LinksMixin, ElectionMixin, PoseMixin, SlotsMixin, RebalanceMixin):
                     ch.lost += 1
                 else:
                     ch.lost, ch.pose, ch.need, ch.spare, ch.own, ch.complete = 0, pose, *rep[1:5]
-            if ch.lost >= LOST_TICKS:
+            if ch.lost >= LOST_TICKS and not (ch.kind == ROBOT and self.hidden(u, ch)):
                 gone.append(c)
         for c in gone:
             self._send(u, c, "lost_dismiss")

@@ -13,14 +13,25 @@ import math
 from ..gene import ROBOT, UAV, Branch
 from .nodes import UavNode
 
-__all__ = ["ADOPT_REACH", "ASSEMBLED_REACH", "SlotsMixin"]
+__all__ = ["ADOPT_REACH", "ASSEMBLED_REACH", "SWAP_CONTACT", "SWAP_GAIN", "SlotsMixin"]
 
 ADOPT_REACH = 0.75
 """A parent adopts the robot slots of an empty UAV branch within this across-track reach
 (m): inside the 0.86 m camera half-width with a margin for tracking (new, derived)."""
+SWAP_GAIN = 0.01
+"""Two robots of one column swap slots only if that shortens their summed squared
+distances to them by this much (m^2, a sixth of a pitch squared): a margin against
+swapping back and forth (new, derived)."""
+SWAP_CONTACT = 0.1
+"""Two robots of one column are in each other's way within this distance (m): their
+bodies (0.05 m across) nearly touch (new, derived)."""
 ASSEMBLED_REACH = 0.125
 """A robot is in its slot for :meth:`SlotsMixin.assembled` within half a slot pitch of it
 (m): inside its own cell (new, derived)."""
+
+
+def _d2(a, b) -> float:
+    return (a[0] - b[0]) ** 2 + (a[1] - b[1]) ** 2
 
 
 class SlotsMixin:
@@ -132,11 +143,50 @@ class SlotsMixin:
     def _assign_slots(self, u: str) -> None:
         st = self.uav[u]
         slots = self.slots(u)
+        if self._columns(u, slots):
+            self._swap_ranks(u, st, slots)
+            slots = self.slots(u)
         if slots is st.settled and all(ch.key is not None for ch in st.children.values()):
             return  # nothing changed since every child got its slot (speed)
         self._fill_slots(u, st, slots)
         if all(ch.key is not None for ch in st.children.values()):
             st.settled = self.slots(u)
+
+    def _columns(self, u: str, slots: dict) -> list[list[tuple]]:
+        """The robot slot keys of ``u`` that share a column (one body y, several ranks),
+        for each column with more than one rank; memoised by slot table."""
+        memo = self._column_memo.get(u)
+        if memo is not None and memo[0] is slots:
+            return memo[1]
+        by_y: dict[float, list[tuple]] = {}
+        for k, (kind, (_, y)) in slots.items():
+            if kind == ROBOT:
+                by_y.setdefault(round(y, 2), []).append(k)
+        cols = [keys for keys in by_y.values() if len(keys) > 1]
+        self._column_memo[u] = (slots, cols)
+        return cols
+
+    def _swap_ranks(self, u: str, st: UavNode, slots: dict) -> None:
+        """Two seen robots of one column that are in each other's way swap slots when
+        each is nearer the other's: a robot whose slot is in the front rank but which is
+        right behind the robot of the rear rank would have to pass it (in a formation of
+        several ranks; new, derived: such a pair pushed each other out of the formation)."""
+        seen = self.seen[u]
+        for keys in self._columns(u, slots):
+            held = [(k, st.holder[k]) for k in keys if k in st.holder and st.holder[k] in seen]
+            for i in range(len(held)):
+                for j in range(i + 1, len(held)):
+                    (ka, a), (kb, b) = held[i], held[j]
+                    pa, pb = seen[a], seen[b]
+                    if _d2(pa, pb) > SWAP_CONTACT * SWAP_CONTACT:
+                        continue  # not in each other's way
+                    ta, tb = slots[ka][1], slots[kb][1]
+                    now = _d2(pa, ta) + _d2(pb, tb)
+                    if _d2(pa, tb) + _d2(pb, ta) < now - SWAP_GAIN:
+                        st.holder[ka], st.holder[kb] = b, a
+                        st.children[a].key, st.children[b].key = kb, ka
+                        held[i], held[j] = (ka, b), (kb, a)
+                        st.rev += 1
 
     def _fill_slots(self, u: str, st: UavNode, slots: dict) -> None:
         for key in [k for k in st.holder if k not in slots or st.holder[k] not in st.children]:
