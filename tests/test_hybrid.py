@@ -146,16 +146,13 @@ def test_cheap_calibration():
 
 
 @pytest.mark.statistical
-@pytest.mark.parametrize("shape", [
-    "caterpillar",
-    pytest.param("tree", marks=pytest.mark.xfail(
-        strict=True, reason="a tree UAV branch left empty in the warm-up is filled by a "
-        "robot driven from metres behind, which does not catch up (docs/model.md)")),
-])
+@pytest.mark.parametrize("shape", ["caterpillar", "tree"])
 def test_formation_keeps_its_robots_at_32(shape):
     """32 robots on the 8 m field at the baseline density (400 obstacles), seeds 3-5: the
     trees are of their shape, and every trial covers alpha >= 99.5 with at most one robot
-    ever fallen back (0 is the goal; 2 of 5 caterpillar trials lose one for some ticks)."""
+    ever fallen back (0 is the goal; in seeds 1-5 one caterpillar trial loses one, lagging
+    0.8 m behind its UAV and hidden by an obstacle for longer than it takes to leave the
+    view; docs/model.md, "Formations at any size")."""
     runs = [run_trial(scenario(robots=32, obstacles=400, field_width=8.0, field_height=8.0,
                                seed=seed, options={"shape": shape})).summary
             for seed in (3, 4, 5)]

@@ -1,0 +1,215 @@
+"""The SoNS rules that keep a formation's robots at scale, on hand-built states: when a
+tree is assembled, when an unseen robot must still be in view, two robots of one column
+swapping slots, and every need of a child UAV served at once (docs/model.md,
+"Formations at any size")."""
+
+import math
+
+import numpy as np
+
+from commsim.behaviors.formation.brain import (
+    FRONT_WINDOW_HYBRID,
+    REAR_WINDOW_HYBRID,
+    BrainSweep,
+    assembly_wait,
+)
+from commsim.behaviors.formation.reflection import FormationBoundary
+from commsim.behaviors.formation.slots import detour
+from commsim.topologies.caterpillar import caterpillar_gene, line_gene
+from commsim.topologies.gene import ROBOT, UAV
+from commsim.topologies.sons.nodes import LOST_TICKS, Child
+from commsim.topologies.sons.pose import HIDDEN_DRIFT
+from commsim.topologies.sons.protocol import SoNS
+from commsim.topologies.sons.slots import ASSEMBLED_REACH
+
+
+class FakeNet:
+    def __init__(self):
+        self.sent = []
+
+    def send(self, a, b, kind, payload=None):
+        self.sent.append((a, b, kind, payload))
+
+
+def holding(s, u, robots):
+    """Give UAV ``u`` the robot children ``robots`` (id -> (slot key, pose))."""
+    st = s.uav[u]
+    for c, (key, pose) in robots.items():
+        st.children[c] = Child(ROBOT, key=key, pose=pose)
+        if key is not None:
+            st.holder[key] = c
+            st.rev += 1  # as the protocol does: the slot table is rebuilt
+
+
+def slot_xy(s, u, key):
+    return s.slots(u)[key][1]
+
+
+# ------------------------------------------------------------------------- assembled
+def test_a_tree_is_assembled_when_every_slot_is_held_by_a_robot_in_it():
+    s = SoNS(FakeNet(), ["u0"], [f"r{k}" for k in range(4)], line_gene(4))
+    keys = [k for k, (kind, _) in s.slots("u0").items() if kind == ROBOT]
+    assert len(keys) == 4
+    holding(s, "u0", {f"r{k}": (key, (*slot_xy(s, "u0", key), 0.0))
+                      for k, key in enumerate(keys[:3])})
+    assert not s.assembled("u0")  # a slot is free
+    x, y = slot_xy(s, "u0", keys[3])
+    holding(s, "u0", {"r3": (keys[3], (x - 2 * ASSEMBLED_REACH, y, 0.0))})
+    assert not s.assembled("u0")  # held, but the robot is not there yet
+    s.uav["u0"].children["r3"].pose = (x - 0.5 * ASSEMBLED_REACH, y, 0.0)
+    assert s.assembled("u0")
+
+
+def test_a_tree_is_not_assembled_while_a_branch_is_empty_or_a_child_says_so():
+    s = SoNS(FakeNet(), ["u0", "u1", "u2"], [f"r{k}" for k in range(8)], line_gene(8))
+    slots = s.slots("u0")
+    own = {f"r{k}": (key, (*slots[key][1], 0.0))
+           for k, key in enumerate(k for k, (kind, _) in slots.items() if k[0] == "R")}
+    holding(s, "u0", own)
+    assert not s.assembled("u0")  # two UAV branches without their UAV
+    st = s.uav["u0"]
+    for v, key in zip(("u1", "u2"), [k for k in slots if k[0] == "U"], strict=True):
+        st.children[v] = Child(UAV, key=key, complete=True)
+        st.holder[key] = v
+        st.rev += 1
+    assert s.assembled("u0")
+    st.children["u2"].complete = False  # its last report: something below it is missing
+    assert not s.assembled("u0")
+
+
+def test_the_report_carries_the_assembled_flag_and_the_parent_reads_it():
+    s = SoNS(FakeNet(), ["u0", "u1"], [], line_gene(4))
+    assert s._report("u1")[4] is s.assembled("u1")
+
+
+# ---------------------------------------------------------------------------- hidden
+def test_an_unseen_robot_far_inside_the_view_is_hidden_and_kept():
+    s = SoNS(FakeNet(), ["u0"], ["r0", "r1"], line_gene(4))
+    s.view["u0"] = (1.136, 0.846, 1.004)
+    inner = Child(ROBOT, lost=LOST_TICKS, pose=(0.0, 0.4, 0.0))
+    edge = Child(ROBOT, lost=LOST_TICKS, pose=(0.0, 0.83, 0.0))
+    assert s.hidden("u0", inner)
+    assert not s.hidden("u0", edge)  # it may have left across the edge
+    # a robot last seen 0.446 m inside the across-track edge is given up once it and the
+    # UAV could have moved that far apart
+    ticks = math.floor(0.446 / HIDDEN_DRIFT)
+    assert s.hidden("u0", Child(ROBOT, lost=ticks, pose=(0.0, 0.4, 0.0)))
+    assert not s.hidden("u0", Child(ROBOT, lost=ticks + 1, pose=(0.0, 0.4, 0.0)))
+    assert not s.hidden("u0", Child(ROBOT, lost=0, pose=(0.0, 0.4, 0.0)))  # it is seen
+
+
+def test_without_a_view_an_unseen_robot_is_dismissed_after_three_ticks():
+    net = FakeNet()
+    s = SoNS(net, ["u0"], ["r0"], line_gene(4))
+    key = next(iter(s.slots("u0")))
+    holding(s, "u0", {"r0": (key, (0.0, 0.1, 0.0))})
+    for tick in range(1, LOST_TICKS + 1):
+        s.sense(tick, {"u0": {}})
+        s.uav_step("u0", [])
+    assert "r0" not in s.uav["u0"].children
+    assert ("u0", "r0", "lost_dismiss", None) in net.sent
+
+
+def test_with_a_view_a_hidden_robot_stays_a_child():
+    net = FakeNet()
+    s = SoNS(net, ["u0"], ["r0"], line_gene(4))
+    s.view["u0"] = (1.136, 0.846, 1.004)
+    key = next(iter(s.slots("u0")))
+    holding(s, "u0", {"r0": (key, (0.0, 0.1, 0.0))})
+    for tick in range(1, 3 * LOST_TICKS):
+        s.sense(tick, {"u0": {}})
+        s.uav_step("u0", [])
+    assert s.uav["u0"].children["r0"].key == key
+
+
+# ------------------------------------------------------------------------ rank swap
+def two_rank_gene():
+    """One UAV with one column of two ranks (front x = 0.125, rear x = -0.125)."""
+    return caterpillar_gene([(0.125, 0.0), (-0.125, 0.0)], brain_columns=1)
+
+
+def test_a_robot_right_behind_the_rear_rank_swaps_slots_with_it():
+    s = SoNS(FakeNet(), ["u0"], ["r0", "r1"], two_rank_gene())
+    slots = s.slots("u0")
+    front = next(k for k, (_, t) in slots.items() if t[0] > 0)
+    rear = next(k for k, (_, t) in slots.items() if t[0] < 0)
+    # r0 holds the front slot but is behind r1, which holds the rear slot: in its way
+    holding(s, "u0", {"r0": (front, (-0.2, 0.0, 0.0)), "r1": (rear, (-0.12, 0.01, 0.0))})
+    s.sense(1, {"u0": {"r0": (-0.2, 0.0, 0.0), "r1": (-0.12, 0.01, 0.0)}})
+    s._assign_slots("u0")
+    kids = s.uav["u0"].children
+    assert kids["r0"].key == rear and kids["r1"].key == front
+    assert s.uav["u0"].holder == {rear: "r0", front: "r1"}
+
+
+def test_robots_of_one_column_apart_or_in_place_keep_their_slots():
+    s = SoNS(FakeNet(), ["u0"], ["r0", "r1"], two_rank_gene())
+    slots = s.slots("u0")
+    front = next(k for k, (_, t) in slots.items() if t[0] > 0)
+    rear = next(k for k, (_, t) in slots.items() if t[0] < 0)
+    holding(s, "u0", {"r0": (front, (-0.4, 0.0, 0.0)), "r1": (rear, (-0.12, 0.0, 0.0))})
+    s.sense(1, {"u0": {"r0": (-0.4, 0.0, 0.0), "r1": (-0.12, 0.0, 0.0)}})
+    s._assign_slots("u0")
+    assert s.uav["u0"].children["r0"].key == front  # 0.28 m apart: not in its way
+    s.sense(2, {"u0": {"r0": (0.12, 0.0, 0.0), "r1": (-0.12, 0.0, 0.0)}})
+    s._assign_slots("u0")
+    assert s.uav["u0"].children["r0"].key == front
+
+
+def test_a_single_rank_has_no_columns_to_swap():
+    s = SoNS(FakeNet(), ["u0"], [], line_gene(4))
+    assert s._columns("u0", s.slots("u0")) == []
+
+
+# ---------------------------------------------------------------------- rebalancing
+def test_every_own_need_of_a_child_uav_gets_its_nearest_spare_at_once():
+    net = FakeNet()
+    s = SoNS(net, ["u0", "u1"], ["r0", "r1", "r2"], line_gene(4))
+    st = s.uav["u0"]
+    st.children["u1"] = Child(UAV, key=("U", 9), pose=(0.0, -1.0, 0.0),
+                              need=[(0.0, 0.125), (0.0, -0.125)], own=2)
+    holding(s, "u0", {"r0": (None, (0.0, -0.9, 0.0)), "r1": (None, (0.0, -1.2, 0.0)),
+                      "r2": (None, (0.0, 2.0, 0.0))})
+    s.seen["u0"] = {c: ch.pose for c, ch in st.children.items() if ch.kind == ROBOT}
+    s._rebalance("u0")
+    kids = st.children
+    assert kids["r0"].handoff == kids["r1"].handoff == "u1"  # both needs served at once
+    assert kids["r2"].handoff is None  # the far spare stays
+    # each was matched with the slot nearest to it, in u1's frame
+    assert kids["r0"].point == (0.0, 0.125) and kids["r1"].point == (0.0, -0.125)
+    assert s.target_of("u0", "r1") == (0.0, -1.125)
+    assert ("u0", "r0", "assign", "u1") in net.sent and ("u0", "r1", "assign", "u1") in net.sent
+    # the child's need filled otherwise: the spare on its way is released
+    st.children["u1"].need = [(0.0, 0.125)]
+    st.children["u1"].own = 1
+    s._rebalance("u0")
+    assert [kids[c].handoff for c in ("r0", "r1")].count("u1") == 1
+    assert ("u0", "r1", "assign", None) in net.sent
+
+
+# ------------------------------------------------------------------ start and path
+def test_a_postponed_sweep_starts_later_and_so_does_the_reflection():
+    sweep = BrainSweep([714], FRONT_WINDOW_HYBRID, REAR_WINDOW_HYBRID)
+    for tick in range(1000, 1100):
+        sweep.postpone(tick)
+        assert sweep.command(tick, False, False) == (0.0, 0.0)
+    assert sweep.command(1100, False, False) == (0.07, 0.0)
+    assert sweep.pass_start_tick == 1100 and sweep.rear_after == 1600
+    boundary = FormationBoundary(sweep, np.array([0.0]), 4.0)
+    pos, yaw = np.array([[0.0, -2.5]]), np.array([0.0])
+    rng = np.random.default_rng(0)
+    from commsim.behaviors.boundary import reflect
+    assert boundary.apply(reflect, pos, yaw, np.array([False]), 2.0, 2.0, rng, 1350) == 0
+    assert boundary.apply(reflect, pos, yaw, np.array([False]), 2.0, 2.0, rng, 1400) == 1
+
+
+def test_the_wait_is_the_time_to_cross_the_formation():
+    assert assembly_wait(8.0) == round(8.0 / 0.07 * 25)
+
+
+def test_a_robot_far_along_the_line_passes_behind_it():
+    # travelling north (+x): one pitch behind the rear rank, level with the slot
+    assert detour((0.1, 1.0), (0.0, -1.0), -0.125, 0.125, 1) == (-0.375, -1.0)
+    # travelling south: behind is +x
+    assert detour((0.1, 1.0), (0.0, -1.0), -0.125, 0.125, -1) == (0.375, -1.0)
+    assert detour((0.1, 0.1), (0.0, -0.1), -0.125, 0.125, 1) == (0.0, -0.1)
