@@ -53,10 +53,12 @@ def south_exit_every_pass(rule: str, field_width: float) -> bool:
 class FormationBoundary:
     """The formations' loop-function reflection window (reference 5.3.5).
 
-    Every robot is reflected from tick 1300 on. Once a pass is southward and has run
-    SOUTH_EXEMPT_DELAY ticks (after tick 4760 for 8 robots, whose only southward pass is
-    the last), the south edge no longer reflects robots at x <= the east edge of that
-    lane (x <= 0 for 8 robots), so the formation can leave the field at the south end.
+    Every robot is reflected from tick 1300 on (REFLECT_FROM ticks after the sweep
+    starts, which is tick 1000 unless a hybrid brain waits for its formation). Once a
+    pass is southward and has run SOUTH_EXEMPT_DELAY ticks (after tick 4760 for 8 robots,
+    whose only southward pass is the last), the south edge no longer reflects robots at
+    x <= the east edge of that lane (x <= 0 for 8 robots), so the formation can leave the
+    field at the south end.
 
     A formation that turns at the south end (4 robots: passes north, south, north,
     south) needs the same there: it hovers, shifts and starts north again with its line
@@ -111,8 +113,10 @@ class FormationBoundary:
     def apply(self, reflect, pos, yaw, skip, half_w, half_h, rng, tick: int) -> int:
         """Run ``reflect`` (commsim.behaviors.boundary.reflect) with this tick's window.
 
-        Nobody is reflected before ``start``; from then on the south edge spares the robots
-        that :meth:`south_exempt_x` lets out.
+        Nobody is reflected before ``start`` ticks into the sweep (tick 1300 when the line
+        leaves at tick 1000; later when a hybrid brain waits for its formation, so that the
+        robots still south of the field are not re-headed while they catch up); from then
+        on the south edge spares the robots that :meth:`south_exempt_x` lets out.
 
         Parameters
         ----------
@@ -134,7 +138,8 @@ class FormationBoundary:
         Returns
         -------
         int
-            How many robots were turned (0 before ``start`` or with nobody outside).
+            How many robots were turned (0 before the start of the reflection or with nobody
+            outside).
         """
         if tick < self.start + self.sweep.start_tick - WARMUP_TICKS:
             return 0  # REFLECT_FROM ticks after the line leaves (a waiting brain: later)
