@@ -234,6 +234,10 @@ class CentralizedFormation(Approach):
                                  ground_px(TRAFFIC_PX_CENTRALIZED, z))
         obstacles = sim.world.obstacles if self.opts["occlusion"] else None
         self.detector = TagDetector(self.camera, 1, n, obstacles, corners=True)
+        u, r = sim.world.uavs, sim.world.robots
+        # bound once to the world's arrays; the camera works whenever the hub steps
+        self._detect = self.detector.bind(u.pos, u.yaw, u.z, r.pos, r.yaw,
+                                          np.zeros(1, dtype=np.bool_))
         self.last_cmd = (0.0, 0.0)
         self.boundary = FormationBoundary(
             self.sweep, self.lanes, self.width,
@@ -292,8 +296,7 @@ class CentralizedFormation(Approach):
 
     def _seen(self) -> tuple[list[int], list[tuple[float, float]]]:
         """Robots the camera detects now and their body-frame pixel offsets."""
-        u, r = self.sim.world.uavs, self.sim.world.robots
-        seen, bx, by, _ = self.detector(u.pos, u.yaw, u.z, r.pos, r.yaw)
+        seen, bx, by, _ = self._detect()
         mpp = self.mpp
         idx = [k for k, v in enumerate(seen[0].tolist()) if v]
         bxl, byl = bx[0].tolist(), by[0].tolist()
@@ -396,18 +399,23 @@ class CentralizedFormation(Approach):
             [self.last_px[k] for k in children], [self.last_rel[k] for k in children], slots,
             sweep.direction, nudges=not sweep.shifting)
         self.drive_ticks += 1
-        # Every message in the same order as one send each, consecutive runs of one kind
-        # batched: the drives between two nudges go in one send_many call.
+        # Every message in the same order as one send each, in one call: a child's drive,
+        # then its nudge, if any.
         send_many = self.send_many
-        start = 0
-        for i, nudge in enumerate(nudges):
-            if nudge:
-                send_many(HUB, [nodes[k] for k in children[start:i + 1]], "drive",
-                          vectors[start:i + 1])
-                net.send(HUB, nodes[children[i]], "adjust_left" if nudge > 0 else "adjust_right")
-                start = i + 1
-        if start < len(children):
-            send_many(HUB, [nodes[k] for k in children[start:]], "drive", vectors[start:])
+        if any(nudges):
+            to, kinds, payloads = [], [], []
+            for k, vec, nudge in zip(children, vectors, nudges, strict=True):
+                node = nodes[k]
+                to.append(node)
+                kinds.append("drive")
+                payloads.append(vec)
+                if nudge:
+                    to.append(node)
+                    kinds.append("adjust_left" if nudge > 0 else "adjust_right")
+                    payloads.append(None)
+            send_many(HUB, to, kinds, payloads)
+        else:
+            send_many(HUB, [nodes[k] for k in children], "drive", vectors)
         is_child = [slot_of[k] >= 0 for k in seen]
         for a, b in self.driver.traffic(seen, px, is_child, sweep.direction):
             net.send(HUB, nodes[a], "avoid")

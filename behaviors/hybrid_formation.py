@@ -522,15 +522,21 @@ class HybridFormation(Approach):
                     del stamps[t]
             vecs, nudges, dists = self.driver_of[a].drive_lists(px, rel, slot, direction,
                                                                 not shifting)
-            # every message in the order of one send each; runs of drives in one call
-            send_many, start = net.send_many, 0
-            for i, nudge in enumerate(nudges):
-                if nudge:
-                    send_many(node, robots[start:i + 1], "drive", vecs[start:i + 1])
-                    send(node, robots[i], "adjust_left" if nudge > 0 else "adjust_right")
-                    start = i + 1
-            if start < len(robots):
-                send_many(node, robots[start:], "drive", vecs[start:])
+            # every message in the order of one send each, in one call: a child's drive,
+            # then its nudge, if any
+            if any(nudges):
+                to, kinds, payloads = [], [], []
+                for c, vec, nudge in zip(robots, vecs, nudges, strict=True):
+                    to.append(c)
+                    kinds.append("drive")
+                    payloads.append(vec)
+                    if nudge:
+                        to.append(c)
+                        kinds.append("adjust_left" if nudge > 0 else "adjust_right")
+                        payloads.append(None)
+                net.send_many(node, to, kinds, payloads)
+            else:
+                net.send_many(node, robots, "drive", vecs)
             if tick > self.warmup_ticks:
                 children = st.children
                 self.slot_errors.extend(e * mpp for c, e in zip(robots, dists, strict=True)

@@ -93,7 +93,8 @@ class Simulation:
         self.radio_ranges: dict[str, float] = {}
         self.default_range = DEFAULT_RADIO_RANGE
         self.network = Network(scenario.network, self.rngs["network"], self.node_position,
-                               self.node_range, locate_many=self.node_geometry)
+                               self.node_range, locate_many=self.node_geometry,
+                               locate_all=self.all_node_geometry)
         self.tick = 0
         self._position_rows: dict | None = None  # node id -> (position array, row)
         self.finished = False
@@ -162,6 +163,21 @@ class Simulation:
                     xy = lists[id(arr)] = arr.tolist()
                 x, y = xy[k]
                 out[node] = (x, y, ranges.get(node, default))
+        return out
+
+    def all_node_geometry(self) -> dict[str, tuple[float, float, float]]:
+        """:meth:`node_geometry` of every robot and UAV, each position array read once.
+
+        Returns
+        -------
+        dict
+            Node id -> ``(x, y, range)`` (m), robots first, then UAVs.
+        """
+        w, ranges, default = self.world, self.radio_ranges, self.default_range
+        out = {}
+        for ids, arr in ((w.robots.ids, w.robots.pos), (w.uavs.ids, w.uavs.pos)):
+            out.update(zip(ids, [(x, y, ranges.get(node, default))
+                                 for node, (x, y) in zip(ids, arr.tolist())]))
         return out
 
     def node_position(self, node: str) -> tuple[float, float]:

@@ -112,6 +112,11 @@ class Network:
         ``locate_many(nodes) -> {node: (x, y, range)}``: ``position`` and ``radio_range``
         of many nodes in one call (the same values), used by :meth:`send_many`; nodes it
         leaves out are looked up one by one when they are needed.
+    locate_all : callable, optional
+        ``locate_all() -> {node: (x, y, range)}``: the same for every node, read once per
+        tick at the first range check (then no other lookup is needed that tick: a tick's
+        cost does not grow with the number of calls that send). Takes precedence over
+        ``locate_many``; nodes it leaves out are looked up one by one.
 
     Examples
     --------
@@ -132,12 +137,14 @@ class Network:
                  radio_range: Callable[[str], float],
                  link: Callable[[str, str], bool] | None = None,
                  locate_many: Callable[[list[str]], dict[str, tuple[float, float, float]]]
-                 | None = None):
+                 | None = None,
+                 locate_all: Callable[[], dict[str, tuple[float, float, float]]] | None = None):
         self.rng = rng
         self.position = position
         self.radio_range = radio_range
         self.link = link or _always
         self.locate_many = locate_many
+        self.locate_all = locate_all
         self.tick = 0
         self.dead: set[str] = set()
         self._due: dict[int, list[Message]] = defaultdict(list)
@@ -239,6 +246,8 @@ class Network:
             return self._refuse(sender, kind, "no_link", receiver)
         if self._range_check:
             geo = self._geometry
+            if not geo and self.locate_all is not None:
+                geo = self._geometry = self.locate_all()
             ax, ay, r = geo.get(sender) or self._locate(sender)
             bx, by, _ = geo.get(receiver) or self._locate(receiver)
             dx, dy = ax - bx, ay - by
@@ -337,7 +346,9 @@ class Network:
         dead, dark, link, range_check = self.dead, self._dark, self.link, self._range_check
         geo = self._geometry
         sender_geo = None
-        if range_check and self.locate_many is not None:
+        if range_check and not geo and self.locate_all is not None:
+            geo = self._geometry = self.locate_all()
+        elif range_check and self.locate_many is not None:
             missing = [node for node in (sender, *receivers) if node not in geo] if geo \
                 else [sender, *receivers]
             if missing:
