@@ -177,7 +177,8 @@ class Simulation:
         out = {}
         for ids, arr in ((w.robots.ids, w.robots.pos), (w.uavs.ids, w.uavs.pos)):
             out.update(zip(ids, [(x, y, ranges.get(node, default))
-                                 for node, (x, y) in zip(ids, arr.tolist())]))
+                                 for node, (x, y) in zip(ids, arr.tolist(), strict=True)],
+                           strict=True))
         return out
 
     def node_position(self, node: str) -> tuple[float, float]:
