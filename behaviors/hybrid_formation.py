@@ -249,7 +249,7 @@ class HybridFormation(Approach):
         self.held = [None] * self.m
         """The gene branch each UAV flies for (its altitude follows it)."""
         self.traffic_d2 = (TRAFFIC_PX_HYBRID * self.mpp) ** 2
-        self.close_pair = False
+        self._close_pair: bool | None = False
         self.sweeps = [self.sweep0] * self.m
         for a in range(self.m):
             self._set_view(a, float(w.uavs.z[a]), self.cameras[a])
@@ -369,7 +369,7 @@ class HybridFormation(Approach):
             hs, hx, hy = detect_all(TREE_CAMERA, u.pos[h], u.yaw[h], u.z[h], r.pos, r.yaw,
                                     w.obstacles, live=~u.failed[h])
             seen[h], bx[h], by[h] = hs, hx, hy
-        self.close_pair = self._any_close_pair(r.pos)
+        self._close_pair = None  # found when the traffic rule first asks, this tick
         ua, rk = np.nonzero(seen)  # row-major: by UAV, then by robot
         names = self._rnode_array[rk].tolist()
         rows = list(zip(bx[ua, rk].tolist(), by[ua, rk].tolist(),
@@ -383,6 +383,19 @@ class HybridFormation(Approach):
         # what each UAV moved since its last frame: its last command, applied this tick
         self.sons.moved = {self.unodes[a]: (u.vel[a, 0] * DT, u.vel[a, 1] * DT)
                            for a in range(self.m)}
+
+    @property
+    def close_pair(self) -> bool:
+        """Whether any two robots are closer than the traffic distance now (after this
+        tick's physics): found once per tick, at the traffic rule's first question, since
+        the rule asks nothing in the warm-up and the positions do not change in control."""
+        if self._close_pair is None:
+            self._close_pair = self._any_close_pair(self.sim.world.robots.pos)
+        return self._close_pair
+
+    @close_pair.setter
+    def close_pair(self, value: bool) -> None:
+        self._close_pair = bool(value)
 
     def _any_close_pair(self, pos: np.ndarray) -> bool:
         """Whether any two robots are closer than the traffic distance.

@@ -24,6 +24,7 @@ from commsim.config.rng import make_rng
 from commsim.config.scenario import Scenario
 from commsim.engine import registry
 from commsim.engine.approach import Installation
+from commsim.engine.collector import trial_collector
 from commsim.engine.faults import schedule_faults
 from commsim.engine.recorder import Recorder
 from commsim.engine.result import TrialResult
@@ -316,7 +317,8 @@ class Simulation:
             role when it falls due.
         """
         t0, c0 = time.perf_counter(), compile_seconds()
-        self.env.run(until=self.env.process(self._ticks()))
+        with trial_collector():
+            self.env.run(until=self.env.process(self._ticks()))
         wall = time.perf_counter() - t0 - (compile_seconds() - c0)
         result = TrialResult.from_simulation(self, wall)
         result.compile_s = compile_seconds() - self._compile_start
