@@ -83,7 +83,7 @@ from .formation.drive import (
     TRAFFIC_PX_HYBRID,
     UAV_DEADBAND_PX,
     SlotDriver,
-    close_pairs,
+    any_close_pair,
 )
 from .formation.meter import SAMPLE_EVERY, HierarchyMeter
 from .formation.reflection import SOUTH_EXIT, FormationBoundary, south_exit_every_pass
@@ -400,13 +400,14 @@ class HybridFormation(Approach):
     def _any_close_pair(self, pos: np.ndarray) -> bool:
         """Whether any two robots are closer than the traffic distance.
 
-        Up to SMALL_N robots from the full distance matrix; beyond, from a grid of
-        traffic-distance cells (:func:`~.formation.drive.close_pairs`), O(N log N).
+        Up to SMALL_N robots from the full distance matrix; beyond, the pairs of
+        :func:`~.formation.drive.close_pairs` swept for in compiled code and the sweep
+        stopped at the first (:func:`~.formation.drive.any_close_pair`).
         """
         if self.n <= SMALL_N:
             d = pos[:, None, :] - pos[None, :, :]
             return bool(((d * d).sum(axis=2) < self.traffic_d2).sum() > self.n)
-        return bool(close_pairs(pos[:, 0], pos[:, 1], math.sqrt(self.traffic_d2)))
+        return any_close_pair(pos[:, 0], pos[:, 1], math.sqrt(self.traffic_d2))
 
     def _uav(self, a: int, tick: int) -> None:
         node = self.unodes[a]

@@ -14,12 +14,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from commsim.physics.jit import kernel
+
 from .constants import SMALL_N
 from .slots import as_rows
 
 __all__ = [
     "ADJUST_PX", "ROBOT_DEADBAND_PX", "TRAFFIC_PX_CENTRALIZED", "TRAFFIC_PX_HYBRID",
-    "UAV_DEADBAND_PX", "DriveOrders", "SlotDriver", "close_pairs",
+    "UAV_DEADBAND_PX", "DriveOrders", "SlotDriver", "any_close_pair", "close_pairs",
+    "sweep_pairs",
 ]
 
 # Drive messages (reference 5.3.4, 5.4)
@@ -186,7 +189,7 @@ class SlotDriver:
         xs = [p[0] for p in as_rows(robot_px)]
         ys = [p[1] for p in as_rows(robot_px)]
         child = as_rows(is_child)
-        close = _sweep_pairs if n <= SMALL_N else close_pairs
+        close = sweep_pairs if n <= SMALL_N else close_pairs
         pairs = []
         for i, j in close(xs, ys, self.traffic_px):
             # j has the larger body x: it is ahead of i when travelling along +x
@@ -212,6 +215,114 @@ def _sweep_pairs(xs: list[float], ys: list[float], dist: float) -> list[tuple[in
                 continue
             pairs.append((i, j))
     return pairs
+
+
+@kernel
+def _sweep_kernel(xs, ys, dist):
+    """:func:`_sweep_pairs` compiled: the same stable sort, loop and arithmetic, the pairs
+    as two index arrays."""
+    n = xs.shape[0]
+    order = np.argsort(xs, kind="mergesort")
+    d2max = dist * dist
+    first = np.empty(n * (n - 1) // 2, dtype=np.int64)
+    second = np.empty(n * (n - 1) // 2, dtype=np.int64)
+    m = 0
+    for a_pos in range(n):
+        i = order[a_pos]
+        xi, yi = xs[i], ys[i]
+        for b_pos in range(a_pos + 1, n):
+            j = order[b_pos]
+            dx = xs[j] - xi
+            if dx >= dist:
+                break
+            dy = ys[j] - yi
+            if dx == 0.0 or dx * dx + dy * dy >= d2max:
+                continue
+            first[m] = i
+            second[m] = j
+            m += 1
+    return first[:m], second[:m]
+
+
+@kernel
+def _any_sweep_pair(xs, ys, dist):
+    """Whether :func:`_sweep_kernel` finds any pair: the same sweep, ended at the first."""
+    n = xs.shape[0]
+    order = np.argsort(xs, kind="mergesort")
+    d2max = dist * dist
+    for a_pos in range(n):
+        i = order[a_pos]
+        xi, yi = xs[i], ys[i]
+        for b_pos in range(a_pos + 1, n):
+            j = order[b_pos]
+            dx = xs[j] - xi
+            if dx >= dist:
+                break
+            dy = ys[j] - yi
+            if dx == 0.0 or dx * dx + dy * dy >= d2max:
+                continue
+            return True
+    return False
+
+
+def any_close_pair(xs: np.ndarray, ys: np.ndarray, dist: float) -> bool:
+    """Whether :func:`close_pairs` would find any pair, without listing them.
+
+    Parameters
+    ----------
+    xs, ys : numpy.ndarray
+        Positions (float64), in any one unit.
+    dist : float
+        Pair distance, in the unit of ``xs``; pairs at exactly ``dist`` do not count.
+
+    Returns
+    -------
+    bool
+        True when two points at different x are closer than ``dist``.
+
+    Examples
+    --------
+    >>> any_close_pair(np.array([0.0, 1.0]), np.array([0.0, 0.0]), 1.5)
+    True
+    >>> any_close_pair(np.array([0.0, 0.0, 3.0]), np.array([0.0, 1.0, 0.0]), 1.5)
+    False
+    """
+    if len(xs) < 2:
+        return False
+    return bool(_any_sweep_pair(np.ascontiguousarray(xs, dtype=np.float64),
+                                np.ascontiguousarray(ys, dtype=np.float64), float(dist)))
+
+
+def sweep_pairs(xs: list[float], ys: list[float], dist: float) -> list[tuple[int, int]]:
+    """:func:`close_pairs` by a stable sort and sweep along x, compiled.
+
+    The loop compares every robot with those after it in x up to ``dist`` away: cheap
+    for robots spread along x, a full O(n^2) for a line across x (a formation seen by its
+    parent), hence compiled; the pairs and their order are exactly those of the plain
+    Python sweep.
+
+    Parameters
+    ----------
+    xs, ys : list of float
+        Positions, in any one unit.
+    dist : float
+        Pair distance, in the unit of ``xs``; pairs at exactly ``dist`` do not count.
+
+    Returns
+    -------
+    list of tuple of int
+        (i, j) with xs[i] < xs[j], ordered by i's rank in x, then j's.
+
+    Examples
+    --------
+    >>> sweep_pairs([0.0, 1.0, 0.5, 9.0], [0.0, 0.0, 0.5, 0.0], 1.5)
+    [(0, 2), (0, 1), (2, 1)]
+    """
+    if len(xs) < 2:
+        return []
+    first, second = _sweep_kernel(np.array(xs, dtype=np.float64),
+                                  np.array(ys, dtype=np.float64), float(dist))
+    return list(zip(first.tolist(), second.tolist(), strict=True))
 
 
 def close_pairs(xs, ys, dist: float) -> list[tuple[int, int]]:

@@ -341,13 +341,14 @@ class Network:
                 self._sent[sender, kind[0]] += n
             else:
                 sent = self._sent
-                for k in kind:  # keys in first-use order, as send's
-                    sent[sender, k] += 1
+                for k in dict.fromkeys(kind):  # keys in first-use order, as send's
+                    sent[sender, k] += kind.count(k)
         dead, dark, link, range_check = self.dead, self._dark, self.link, self._range_check
         geo = self._geometry
         sender_geo = None
-        if range_check and not geo and self.locate_all is not None:
-            geo = self._geometry = self.locate_all()
+        if range_check and self.locate_all is not None:
+            if not geo:  # every node at once; any other is looked up when needed
+                geo = self._geometry = self.locate_all()
         elif range_check and self.locate_many is not None:
             missing = [node for node in (sender, *receivers) if node not in geo] if geo \
                 else [sender, *receivers]
@@ -364,21 +365,21 @@ class Network:
             if range_check:
                 ax, ay, r = geo[sender]
                 r2 = r * r
+            out, where, message = [], geo.get, Message
             for receiver, kind, payload in zip(receivers, kinds, payloads, strict=True):
                 if not link(sender, receiver):
                     self._refuse(sender, kind, "no_link", receiver)
                     continue
                 if range_check:
-                    bx, by, _ = geo.get(receiver) or self._locate(receiver)
+                    bx, by, _ = where(receiver) or self._locate(receiver)
                     dx, dy = ax - bx, ay - by
                     if dx * dx + dy * dy >= r2:
                         self._refuse(sender, kind, "out_of_range", receiver)
                         continue
-                accepted += 1
-                if bucket is None:
-                    bucket = self._due[due]
-                bucket.append(Message(sender, receiver, kind, payload, size, tick, due))
-            return accepted
+                out.append(message(sender, receiver, kind, payload, size, tick, due))
+            if out:
+                self._due[due].extend(out)
+            return len(out)
         for receiver, kind, payload in zip(receivers, kinds, payloads, strict=True):
             if dead and (sender in dead or receiver in dead):
                 self._refuse(sender, kind, "dead_node", receiver)
