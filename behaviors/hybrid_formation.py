@@ -600,7 +600,7 @@ class HybridFormation(Approach):
     # ------------------------------------------------------------------------ robots
     def _robots(self, tick: int) -> None:
         r = self.sim.world.robots
-        inbox = self.sim.network.inbox
+        inbox = self.sim.network.inboxes().get  # this tick's table: one lookup a robot
         prox = prox_rows(r.prox, self.n)
         failed = r.failed.tolist()
         wheels = r.wheels.tolist()  # set row by row, written back in one array call
@@ -614,7 +614,7 @@ class HybridFormation(Approach):
             if failed[k]:
                 continue
             node = rnodes[k]
-            msgs = inbox(node)
+            msgs = inbox(node, ())
             before = net.sent
             robot_step(node, msgs)
             if net.sent != before:

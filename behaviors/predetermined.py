@@ -660,7 +660,7 @@ class Predetermined(Approach):
     def _uav_step(self, tick: int) -> None:
         u, r, net = self.sim.world.uavs, self.sim.world.robots, self.sim.network
         seen, bx, by, _ = self._detect()
-        robots = np.flatnonzero(seen[0]).tolist()
+        robots = [k for k, v in enumerate(seen[0].tolist()) if v]  # cheaper than flatnonzero
         scale = self.scale  # Python floats multiply as numpy's float64 do: the same bits
         px = [v * scale for v in bx[0].tolist()]
         py = [v * scale for v in by[0].tolist()]
