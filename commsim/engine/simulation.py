@@ -98,6 +98,7 @@ class Simulation:
                                locate_all=self.all_node_geometry)
         self.tick = 0
         self._position_rows: dict | None = None  # node id -> (position array, row)
+        self._range_groups: list | None = None  # all_node_geometry's ids and ranges
         self.finished = False
         """Whether the approach's termination rule ended the trial (False: cut at
         ``max_ticks``, a censored trial)."""
@@ -122,6 +123,7 @@ class Simulation:
         if self.topology is not None:
             self.network.link = self.topology.has_link
         self.radio_ranges.update(installation.radio_ranges)
+        self._range_groups = None
 
     # ------------------------------------------------------------------ construction
     def _layout(self) -> Layout:
@@ -167,19 +169,24 @@ class Simulation:
         return out
 
     def all_node_geometry(self) -> dict[str, tuple[float, float, float]]:
-        """:meth:`node_geometry` of every robot and UAV, each position array read once.
+        """:meth:`node_geometry` of every robot and UAV, each position array read once
+        (the ranges are those of the last :meth:`install`).
 
         Returns
         -------
         dict
             Node id -> ``(x, y, range)`` (m), robots first, then UAVs.
         """
-        w, ranges, default = self.world, self.radio_ranges, self.default_range
+        groups = self._range_groups
+        if groups is None:  # (ids, position array, ranges) per kind of body, until install
+            w, ranges, default = self.world, self.radio_ranges, self.default_range
+            groups = self._range_groups = [
+                (list(ids), arr, [ranges.get(node, default) for node in ids])
+                for ids, arr in ((w.robots.ids, w.robots.pos), (w.uavs.ids, w.uavs.pos))]
         out = {}
-        for ids, arr in ((w.robots.ids, w.robots.pos), (w.uavs.ids, w.uavs.pos)):
-            out.update(zip(ids, [(x, y, ranges.get(node, default))
-                                 for node, (x, y) in zip(ids, arr.tolist(), strict=True)],
-                           strict=True))
+        for ids, arr, ranges in groups:
+            out.update(zip(ids, [(x, y, r) for (x, y), r in zip(arr.tolist(), ranges,
+                                                                 strict=True)], strict=True))
         return out
 
     def node_position(self, node: str) -> tuple[float, float]:
