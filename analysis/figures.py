@@ -432,7 +432,10 @@ def distributions(ok: pd.DataFrame, metric: str, approaches: Sequence[str],
         overlay = study[study["metric"] == metric].assign(
             condition=lambda d: d["condition"].astype(str)).set_index(["condition", "approach"])
     with _style():
-        fig = new_figure(min(max(7.0, 1.1 + 0.5 * k * len(conditions)), 18.0), 4.8)
+        # rotated condition labels need room below the axis, about 0.032 in per character
+        longest = max((len(str(c)) for c in conditions), default=0) if len(conditions) > 3 else 0
+        fig = new_figure(min(max(7.0, 1.1 + 0.5 * k * len(conditions)), 18.0),
+                         4.8 + min(0.032 * longest, 6.0))
         ax = fig.subplots()
         for ci, cond in enumerate(conditions):
             for ai, appr in enumerate(approaches):

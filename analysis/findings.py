@@ -26,12 +26,12 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from .results import approach_label
+from .results import TIME_METRICS, approach_label
 from .stats import describe
 
-__all__ = ["BASELINE_APPROACH", "METRIC_NAMES", "SHAPE_KEY", "Findings", "degradation",
-           "describe_by", "failure_effects", "failure_label", "fmt", "fmt_p", "mean_ci",
-           "scaling", "with_variants"]
+__all__ = ["BASELINE_APPROACH", "METRIC_NAMES", "NETWORK_BESIDE", "SHAPE_KEY", "Findings",
+           "degradation", "describe_by", "failure_effects", "failure_label", "fmt", "fmt_p",
+           "mean_ci", "scaling", "with_variants"]
 
 BASELINE_APPROACH = "random_walk"
 """The approach that :func:`degradation` compares the others against."""
@@ -45,6 +45,9 @@ METRIC_NAMES = {"alpha": "completeness α (%)", "rho": "uniformity ρ", "T": "sw
                 "fallback_robots": "robots fallen back to the random walk",
                 "fallback_robot_ticks": "robot-ticks in the random walk"}
 """Summary column -> the name, with its unit, that a findings sentence uses for it."""
+NETWORK_BESIDE = ("fallback_robots", "queue_peak", "latency_mean")
+"""What a coverage finding is read beside: whether the formation held its robots, and how
+loaded its network was (peak send queue, mean latency)."""
 
 
 @dataclass
@@ -157,7 +160,9 @@ def describe_by(df: pd.DataFrame, by: Sequence[str], metric: str) -> pd.DataFram
     by : sequence of str
         The columns to group by (e.g. ``["approach", "network.loss"]``), sorted by value.
     metric : str
-        The summary column to describe; non-numeric cells count as missing.
+        The summary column to describe; non-numeric cells count as missing. For a time
+        metric (T) only finished trials count when ``df`` has a ``finished`` column: a
+        censored trial's T is its cut-off, not a sweep time.
 
     Returns
     -------
@@ -176,6 +181,8 @@ def describe_by(df: pd.DataFrame, by: Sequence[str], metric: str) -> pd.DataFram
     """
     rows = []
     ok = df[df.get("status", "ok") == "ok"] if "status" in df else df
+    if metric in TIME_METRICS and "finished" in ok:
+        ok = ok[ok["finished"].astype(bool)]  # a censored trial's T is only its cut-off
     for keys, g in ok.groupby(list(by), sort=True, dropna=False):
         keys = keys if isinstance(keys, tuple) else (keys,)
         if metric not in g:
@@ -187,12 +194,13 @@ def describe_by(df: pd.DataFrame, by: Sequence[str], metric: str) -> pd.DataFram
 
 
 def degradation(df: pd.DataFrame, key: str, metric: str = "alpha",
-                baseline: str = BASELINE_APPROACH) -> Findings:
+                baseline: str = BASELINE_APPROACH, beside: Sequence[str] = ()) -> Findings:
     """A metric against ``key`` per approach, and where each falls to the baseline's level.
 
     An approach is "at the random-walk level" at the first ``key`` value where its mean is
     no better than the random walk's mean at that value; the two-sided Mann–Whitney U
-    p-value is quoted beside it. (A rule on the p-value alone would call any difference
+    p-value is quoted beside it, and with fewer than 2 trials a side the sentence says
+    that no test could be made. (A rule on the p-value alone would call any difference
     "the same level" at small n.) This is said for coverage (α, ρ) only: the formations
     stop at a fixed T by design, so "the random-walk level" of T means nothing.
 
@@ -200,7 +208,8 @@ def degradation(df: pd.DataFrame, key: str, metric: str = "alpha",
     ----------
     df : DataFrame
         Trial summaries with an ``approach`` column, the ``key`` column and the ``metric``
-        column; rows whose ``status`` is not ``"ok"`` are left out.
+        column; rows whose ``status`` is not ``"ok"`` are left out, and for T so are
+        censored trials (``finished`` false).
     key : str
         The network parameter on the x axis, e.g. ``"network.loss"`` (a probability) or
         ``"network.latency"`` (ticks).
@@ -211,47 +220,67 @@ def degradation(df: pd.DataFrame, key: str, metric: str = "alpha",
         The approach to compare against; default :data:`BASELINE_APPROACH`. An approach
         name absent from ``df`` (e.g. ``""``) turns the comparison off and leaves only the
         first-and-last sentences.
+    beside : sequence of str
+        Further columns quoted in the same sentence at the same two ``key`` values, so
+        that the metric is read next to them (e.g. :data:`NETWORK_BESIDE`: robots fallen
+        back, peak send queue, mean latency); absent or all-missing ones are skipped.
 
     Returns
     -------
     Findings
-        Per approach, a sentence with the metric at the lowest and highest ``key``, then
-        (for approaches other than the baseline, and not for ``"T"``) where it first
-        falls to the baseline's mean or that it never does. The table is
-        :func:`describe_by` over ``approach`` and ``key`` plus ``p_vs_baseline`` (NaN
-        where no test was made).
+        Per approach, a sentence with the metric (and the ``beside`` columns) at the
+        lowest and highest ``key``, then (for approaches other than the baseline, and not
+        for ``"T"``) where it first falls to the baseline's mean or that it never does.
+        The table is :func:`describe_by` over ``approach`` and ``key`` for ``metric`` and
+        each ``beside`` column, stacked, plus ``p_vs_baseline`` (NaN where no test was
+        made).
 
     Examples
     --------
     >>> df = pd.DataFrame({
     ...     "approach": ["random_walk"] * 6 + ["beacons"] * 6,
     ...     "network.loss": [0.0, 0.0, 0.0, 0.5, 0.5, 0.5] * 2,
-    ...     "alpha": [50, 52, 54, 50, 51, 52, 90, 92, 94, 49, 50, 51.0]})
-    >>> f = degradation(df, "network.loss")
+    ...     "alpha": [50, 52, 54, 50, 51, 52, 90, 92, 94, 49, 50, 51.0],
+    ...     "queue_peak": [0.0] * 6 + [4, 4, 4, 1, 1, 1.0]})
+    >>> f = degradation(df, "network.loss", beside=["queue_peak"])
     >>> len(f.sentences), f.table["n"].tolist()
-    (3, [3, 3, 3, 3])
+    (3, [3, 3, 3, 3, 3, 3, 3, 3])
+    >>> print(f.sentences[0])  # doctest: +NORMALIZE_WHITESPACE
+    Decentralized with beacons: completeness α (%) is 92.00 (95 % CI 87.03 to 96.97, n = 3)
+    at network.loss = 0 and 50.00 (95 % CI 47.52 to 52.48, n = 3) at network.loss = 0.5;
+    beside it, peak send queue (messages) 4.00 and 1.00.
     >>> print(f.sentences[1])  # doctest: +NORMALIZE_WHITESPACE
     Decentralized with beacons falls to the random-walk level at network.loss = 0.5:
     50.00 against 51.00 (Mann–Whitney U p = 0.369).
     """
     ok = df[df["status"] == "ok"] if "status" in df else df
     table = describe_by(ok, ["approach", key], metric)
+    cut = _censored_note(ok, metric)
     if table.empty:
-        return Findings([], table)
-    table["p_vs_baseline"] = np.nan
+        return Findings(cut, table)
+    extra = [t for m in beside if m in ok and m != metric
+             for t in [describe_by(ok[ok[m].notna()], ["approach", key], m)] if not t.empty]
     sentences = []
     levels = sorted(table[key].unique())
     base = {v: ok[(ok["approach"] == baseline) & (ok[key] == v)][metric].to_numpy(float)
             for v in levels}
     better_is_higher = metric != "T"
+    p_vs = pd.Series(np.nan, index=table.index)
     for appr, g in table.groupby("approach", sort=False):
         g = g.sort_values(key)
         first, last = g.iloc[0], g.iloc[-1]
         label = approach_label(appr)
-        sentences.append(
-            f"{label}: {METRIC_NAMES.get(metric, metric)} is {mean_ci(first)} at {key} = "
-            f"{_value_label(first[key])} and {mean_ci(last)} at {key} = "
-            f"{_value_label(last[key])}.")
+        said = (f"{label}: {METRIC_NAMES.get(metric, metric)} is {mean_ci(first)} at {key} = "
+                f"{_value_label(first[key])} and {mean_ci(last)} at {key} = "
+                f"{_value_label(last[key])}")
+        near = []
+        for t in extra:
+            rows = t[t["approach"] == appr].set_index(key)
+            if first[key] in rows.index and last[key] in rows.index:
+                near.append(f"{METRIC_NAMES.get(rows['metric'].iloc[0], rows['metric'].iloc[0])} "
+                            f"{fmt(rows.loc[first[key], 'mean'])} and "
+                            f"{fmt(rows.loc[last[key], 'mean'])}")
+        sentences.append(said + (f"; beside it, {', '.join(near)}." if near else "."))
         if appr == baseline or metric == "T" or not any(len(b) for b in base.values()):
             continue
         reached = None
@@ -259,24 +288,44 @@ def degradation(df: pd.DataFrame, key: str, metric: str = "alpha",
             x = ok[(ok["approach"] == appr) & (ok[key] == row[key])][metric].to_numpy(float)
             b = base.get(row[key], np.array([]))
             p = _mwu(x, b)
-            table.loc[idx, "p_vs_baseline"] = p
+            p_vs[idx] = p
             if not len(b):
                 continue
             mb = float(np.mean(b))
             level = (np.mean(x) <= mb) if better_is_higher else (np.mean(x) >= mb)
             if reached is None and level:
-                reached = (row, p, mb)
+                reached = (row, p, mb, len(x), len(b))
         if reached is not None:
-            row, p, mb = reached
+            row, p, mb, nx, nb = reached
+            test = (f"Mann–Whitney U p = {fmt_p(p)}" if np.isfinite(p) else
+                    f"n = {nx} and {nb}: too few trials for a test")
             sentences.append(
                 f"{label} falls to the random-walk level at {key} = {_value_label(row[key])}: "
-                f"{fmt(row['mean'])} against {fmt(mb)} (Mann–Whitney U p = {fmt_p(p)}).")
+                f"{fmt(row['mean'])} against {fmt(mb)} ({test}).")
         else:
-            ps = table.loc[g.index, "p_vs_baseline"]
+            ps = p_vs[g.index]
             sentences.append(
                 f"{label} stays above the random-walk level at every {key} tested "
                 f"(largest Mann–Whitney U p = {fmt_p(float(ps.max()))}).")
-    return Findings(sentences, table)
+    table["p_vs_baseline"] = p_vs
+    if extra:
+        table = pd.concat([table, *extra], ignore_index=True)
+    return Findings(sentences + cut, table)
+
+
+def _censored_note(ok: pd.DataFrame, metric: str) -> list[str]:
+    """Per approach, how many trials a time metric leaves out because they were censored."""
+    if metric not in TIME_METRICS or "finished" not in ok or metric not in ok:
+        return []
+    out = []
+    for appr, g in ok.groupby("approach", sort=False):
+        cut = int((~g["finished"].astype(bool)).sum())
+        if cut:
+            rest = ("so no T is given" if cut == len(g) else
+                    "so T is over the finished ones only")
+            out.append(f"{approach_label(appr)}: {cut} of {len(g)} trials were censored (cut "
+                       f"before their termination rule; their T is only a lower bound), {rest}.")
+    return out
 
 
 SHAPE_KEY = "options.shape"
@@ -398,6 +447,8 @@ def scaling(df: pd.DataFrame, key: str = "robots",
             sentences.append(f"{label} lost robots to the random walk at {sizes} (robots "
                              f"ever fallen back): at those sizes its queue length and latency "
                              f"describe a formation that did not keep all its robots.")
+    if "T" in metrics:
+        sentences += _censored_note(ok, "T")
     return Findings(sentences, table)
 
 
@@ -470,7 +521,7 @@ def failure_effects(df: pd.DataFrame, metrics: Sequence[str] = ("alpha", "rho"),
         values mean "not recorded"). Rows whose ``status`` is not ``"ok"`` are left out.
     metrics : sequence of str
         The metrics to compare with and without the failure; default completeness α
-        (percent) and uniformity ρ.
+        (percent) and uniformity ρ. Columns absent from ``df`` are skipped.
     group : sequence of str
         Further condition columns to compare within, e.g. ``("network.loss",)``; default
         none (within approach only).
@@ -521,6 +572,8 @@ def failure_effects(df: pd.DataFrame, metrics: Sequence[str] = ("alpha", "rho"),
                         "first); those trials are left out.")
                 f = f[fired]
             for m in metrics:
+                if m not in f:
+                    continue
                 x, y = f[m].to_numpy(float), ref[m].to_numpy(float)
                 if len(x) < 2 or len(y) < 2:
                     continue

@@ -16,27 +16,33 @@ import seaborn as sns
 
 from . import figures
 from .document import Figure, Heading, Table, Text
-from .findings import Findings, degradation, failure_effects, fmt, fmt_p, scaling
+from .findings import NETWORK_BESIDE, Findings, degradation, failure_effects, fmt, fmt_p, scaling
 from .report import analyse, build_blocks, write_document
 from .results import ResultSet, approach_label, approach_order
 
-__all__ = ["STUDY_KIND", "build_study_blocks", "study_findings", "write_study_report"]
+__all__ = ["FAILURE_METRICS", "STUDY_KIND", "build_study_blocks", "study_findings",
+           "write_study_report"]
 
 STUDY_KIND = {"loss": "network.loss", "latency": "network.latency", "bottleneck": "robots",
               "uav_failure": "faults.uav", "combined": "faults.uav"}
 """Study name -> the condition column its findings are taken against."""
+FAILURE_METRICS = ("alpha", "rho", "queue_peak", "latency_mean")
+"""What a UAV failure is measured by: coverage, and beside it the network's load (robots
+fallen back are summarised by :func:`~commsim.analysis.findings.failure_effects` itself)."""
 
 
 def study_findings(results: ResultSet, study: str) -> list[tuple[str, Findings]]:
     """The findings of ``study`` as (title, Findings) pairs.
 
     ``loss`` and ``latency``: :func:`~commsim.analysis.findings.degradation` of α, ρ and
-    T against the network parameter, once per loss (or latency) kind; Gilbert–Elliott
-    loss is taken at its stationary mean loss rate. ``latency`` adds the formations'
+    T against the network parameter, once per loss (or latency) kind, α beside the robots
+    fallen back, the peak send queue and the mean latency
+    (:data:`~commsim.analysis.findings.NETWORK_BESIDE`); Gilbert–Elliott loss is taken
+    at its stationary mean loss rate. ``latency`` adds the formations'
     slot error (metres) where recorded. ``bottleneck``:
     :func:`~commsim.analysis.findings.scaling` against the number of robots.
-    ``uav_failure``: :func:`~commsim.analysis.findings.failure_effects`; ``combined``:
-    the same within each ``network.loss``.
+    ``uav_failure``: :func:`~commsim.analysis.findings.failure_effects` of
+    :data:`FAILURE_METRICS`; ``combined``: the same within each ``network.loss``.
 
     Parameters
     ----------
@@ -72,11 +78,9 @@ def study_findings(results: ResultSet, study: str) -> list[tuple[str, Findings]]
                 k = "gilbert_elliott_mean_loss"  # bursty loss at its stationary mean rate
                 sub = sub.assign(**{k: _ge_rate(sub)})
             for metric in ("alpha", "rho", "T"):
-                out.append((f"{metric} against {k} ({kind})", degradation(sub, k, metric)))
-            if "fallback_robots" in sub:  # beside alpha: did the formation hold its robots
-                held = sub[sub["fallback_robots"].notna()]
-                out.append((f"robots fallen back against {k} ({kind})",
-                            degradation(held, k, "fallback_robots", baseline="")))
+                near = NETWORK_BESIDE if metric == "alpha" else ()
+                out.append((f"{metric} against {k} ({kind})",
+                            degradation(sub, k, metric, beside=near)))
         if study == "latency" and "slot_error_mean" in df:
             for metric in ("slot_error_mean", "slot_error_p95"):
                 sub = df[df[metric].notna()] if metric in df else df
@@ -85,9 +89,10 @@ def study_findings(results: ResultSet, study: str) -> list[tuple[str, Findings]]
     elif study == "bottleneck":
         out.append(("load and coverage against N", scaling(df, "robots")))
     elif study == "uav_failure":
-        out.append(("cost of a UAV failure", failure_effects(df)))
+        out.append(("cost of a UAV failure", failure_effects(df, metrics=FAILURE_METRICS)))
     elif study == "combined":
-        out.append(("UAV failure under loss", failure_effects(df, group=("network.loss",))))
+        out.append(("UAV failure under loss", failure_effects(df, metrics=FAILURE_METRICS,
+                                                              group=("network.loss",))))
     return out
 
 

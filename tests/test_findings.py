@@ -94,3 +94,55 @@ def test_failure_effects_difference_and_ci():
     assert a["ci_lo"] < a["diff"] < a["ci_hi"] < 0
     assert any("brain at step 2000" in s and fmt(a["diff"]) in s for s in f.sentences)
     assert any("re-formation time" in s for s in f.sentences)
+
+
+def test_alpha_is_quoted_beside_queue_latency_and_lost_robots():
+    df = synthetic_loss().assign(
+        queue_peak=lambda d: 10 * d["network.loss"], latency_mean=1.0,
+        fallback_robots=lambda d: (d["network.loss"] * 8).where(
+            d["approach"] != "random_walk"))
+    f = degradation(df, "network.loss", "alpha",
+                    beside=("fallback_robots", "queue_peak", "latency_mean"))
+    central = next(s for s in f.sentences if s.startswith("Centralized formation: "))
+    assert ("beside it, robots fallen back to the random walk 0.00 and 4.00, peak send queue "
+            "(messages) 0.00 and 5.00, mean latency (ticks) 1.00 and 1.00.") in central
+    walk = next(s for s in f.sentences if s.startswith("Random walk: "))
+    assert "robots fallen back" not in walk  # the random walk has no formation to hold
+    assert set(f.table["metric"]) == {"alpha", "fallback_robots", "queue_peak", "latency_mean"}
+    cells = {fmt(v) for c in ("mean", "ci_lo", "ci_hi") for v in f.table[c]}
+    for s in f.sentences:
+        for x in re.findall(r"-?\d+\.\d+", s.split("p = ")[0]):
+            assert x in cells or x in {str(v) for v in f.table["network.loss"]}, (x, s)
+
+
+def test_a_level_without_enough_trials_is_not_tested():
+    df = synthetic_loss().groupby(["approach", "network.loss"]).head(1)
+    f = degradation(df, "network.loss", "alpha")
+    reach = [s for s in f.sentences if "random-walk level" in s]
+    assert reach and all("too few trials for a test" in s for s in reach)
+    assert not any("p = n/a" in s for s in f.sentences)
+
+
+def test_sweep_time_leaves_censored_trials_out_and_says_so():
+    df = synthetic_loss().assign(finished=True)
+    cut = (df["approach"] == "centralized_formation") & (df["network.loss"] == 0.5)
+    df.loc[cut, "finished"] = False
+    df.loc[cut, "T"] = 400.0  # the cut-off, not a sweep time
+    f = degradation(df, "network.loss", "T")
+    t = f.table[f.table["approach"] == "centralized_formation"]
+    assert 0.5 not in set(t["network.loss"]) and set(t["mean"]) == {4101.0}
+    assert any(s.startswith("Centralized formation: 8 of 32 trials were censored")
+               and "over the finished ones only" in s for s in f.sentences)
+
+
+def test_a_uav_failure_is_read_beside_the_network_load():
+    from commsim.analysis.study_report import FAILURE_METRICS
+
+    brain = '[{"step": 2000, "role": "brain"}]'
+    df = pd.DataFrame([{"approach": "hybrid_formation", "faults.uav": fu, "status": "ok",
+                        "alpha": a, "rho": -6.4, "queue_peak": q, "latency_mean": 1.0}
+                       for fu, a, q in [("[]", 100.0, 2.0), ("[]", 99.0, 2.0),
+                                        (brain, 90.0, 9.0), (brain, 92.0, 11.0)]])
+    f = failure_effects(df, metrics=FAILURE_METRICS)
+    assert set(f.table["metric"]) == {"alpha", "rho", "queue_peak", "latency_mean"}
+    assert any("peak send queue (messages) 10.00 against 2.00" in s for s in f.sentences)
