@@ -25,7 +25,7 @@ import sys
 import time
 from pathlib import Path
 
-from bench_engine import bare_simpy_ticks_per_second, scaled_side
+from bench_engine import bare_simpy_ticks_per_second, load, scaled_side
 
 from commsim import Scenario
 from commsim.engine import registry
@@ -88,6 +88,8 @@ def main() -> None:
     if args.one:
         print(json.dumps(one(args.one[0], int(args.one[1]), ticks, args.repeats)))
         return
+    print(f"scale, {'whole trials' if args.full else f'{args.ticks} ticks'}, median of "
+          f"{args.repeats}; {load()} at the start", flush=True)
     rows = []
     for name in args.approach:
         for n in args.robots:
@@ -105,6 +107,7 @@ def main() -> None:
                   f"bare simpy {r['base']:,.0f} t/s  peak RSS {r['rss_mib']:6.0f} MiB",
                   flush=True)
     print()
+    print(f"{load()} at the end")
     print(f"{'approach':22s} {'N':>4s} {'ticks/s':>9s} {'CPU t/s':>9s} {'us/r-t':>7s} "
           f"{'CPU us/r-t':>10s} {'vs bare':>8s} {'RSS MiB':>8s}")
     for r in rows:
