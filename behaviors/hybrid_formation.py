@@ -85,7 +85,7 @@ from .formation.drive import (
     TRAFFIC_PX_HYBRID,
     UAV_DEADBAND_PX,
     SlotDriver,
-    close_pairs,
+    any_close_pair,
 )
 from .formation.meter import SAMPLE_EVERY, HierarchyMeter
 from .formation.reflection import SOUTH_EXIT, FormationBoundary, south_exit_every_pass
@@ -271,7 +271,7 @@ class HybridFormation(Approach):
         self.held = [None] * self.m
         """The gene branch each UAV flies for (its altitude follows it)."""
         self.traffic_d2 = (TRAFFIC_PX_HYBRID * self.mpp) ** 2
-        self.close_pair = False
+        self._close_pair: bool | None = False
         self.sweeps = [self.sweep0] * self.m
         for a in range(self.m):
             self._set_view(a, float(w.uavs.z[a]), self.cameras[a])
@@ -414,7 +414,7 @@ class HybridFormation(Approach):
             hs, hx, hy = detect_all(TREE_CAMERA, u.pos[h], u.yaw[h], u.z[h], r.pos, r.yaw,
                                     w.obstacles, live=~u.failed[h])
             seen[h], bx[h], by[h] = hs, hx, hy
-        self.close_pair = self._any_close_pair(r.pos)
+        self._close_pair = None  # found when the traffic rule first asks, this tick
         ua, rk = np.nonzero(seen)  # row-major: by UAV, then by robot
         names = self._rnode_array[rk].tolist()
         rows = list(zip(bx[ua, rk].tolist(), by[ua, rk].tolist(),
@@ -429,16 +429,30 @@ class HybridFormation(Approach):
         self.sons.moved = {self.unodes[a]: (u.vel[a, 0] * DT, u.vel[a, 1] * DT)
                            for a in range(self.m)}
 
+    @property
+    def close_pair(self) -> bool:
+        """Whether any two robots are closer than the traffic distance now (after this
+        tick's physics): found once per tick, at the traffic rule's first question, since
+        the rule asks nothing in the warm-up and the positions do not change in control."""
+        if self._close_pair is None:
+            self._close_pair = self._any_close_pair(self.sim.world.robots.pos)
+        return self._close_pair
+
+    @close_pair.setter
+    def close_pair(self, value: bool) -> None:
+        self._close_pair = bool(value)
+
     def _any_close_pair(self, pos: np.ndarray) -> bool:
         """Whether any two robots are closer than the traffic distance.
 
-        Up to SMALL_N robots from the full distance matrix; beyond, from a grid of
-        traffic-distance cells (:func:`~.formation.drive.close_pairs`), O(N log N).
+        Up to SMALL_N robots from the full distance matrix; beyond, the pairs of
+        :func:`~.formation.drive.close_pairs` swept for in compiled code and the sweep
+        stopped at the first (:func:`~.formation.drive.any_close_pair`).
         """
         if self.n <= SMALL_N:
             d = pos[:, None, :] - pos[None, :, :]
             return bool(((d * d).sum(axis=2) < self.traffic_d2).sum() > self.n)
-        return bool(close_pairs(pos[:, 0], pos[:, 1], math.sqrt(self.traffic_d2)))
+        return any_close_pair(pos[:, 0], pos[:, 1], math.sqrt(self.traffic_d2))
 
     def _uav(self, a: int, tick: int) -> None:
         node = self.unodes[a]
@@ -592,15 +606,21 @@ class HybridFormation(Approach):
                                                                 not shifting)
             for i in crossing:
                 nudges[i] = 0
-            # every message in the order of one send each; runs of drives in one call
-            send_many, start = net.send_many, 0
-            for i, nudge in enumerate(nudges):
-                if nudge:
-                    send_many(node, robots[start:i + 1], "drive", vecs[start:i + 1])
-                    send(node, robots[i], "adjust_left" if nudge > 0 else "adjust_right")
-                    start = i + 1
-            if start < len(robots):
-                send_many(node, robots[start:], "drive", vecs[start:])
+            # every message in the order of one send each, in one call: a child's drive,
+            # then its nudge, if any
+            if any(nudges):
+                to, kinds, payloads = [], [], []
+                for c, vec, nudge in zip(robots, vecs, nudges, strict=True):
+                    to.append(c)
+                    kinds.append("drive")
+                    payloads.append(vec)
+                    if nudge:
+                        to.append(c)
+                        kinds.append("adjust_left" if nudge > 0 else "adjust_right")
+                        payloads.append(None)
+                net.send_many(node, to, kinds, payloads)
+            else:
+                net.send_many(node, robots, "drive", vecs)
             if tick > self.warmup_ticks:
                 children = st.children
                 self.slot_errors.extend(e * mpp for c, e in zip(robots, dists, strict=True)
@@ -660,7 +680,7 @@ class HybridFormation(Approach):
     # ------------------------------------------------------------------------ robots
     def _robots(self, tick: int) -> None:
         r = self.sim.world.robots
-        inbox = self.sim.network.inbox
+        inbox = self.sim.network.inboxes().get  # this tick's table: one lookup a robot
         prox = prox_rows(r.prox, self.n)
         failed = r.failed.tolist()
         wheels = r.wheels.tolist()  # set row by row, written back in one array call
@@ -674,7 +694,7 @@ class HybridFormation(Approach):
             if failed[k]:
                 continue
             node = rnodes[k]
-            msgs = inbox(node)
+            msgs = inbox(node, ())
             before = net.sent
             robot_step(node, msgs)
             if net.sent != before:

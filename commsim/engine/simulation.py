@@ -24,6 +24,7 @@ from commsim.config.rng import make_rng
 from commsim.config.scenario import Scenario
 from commsim.engine import registry
 from commsim.engine.approach import Installation
+from commsim.engine.collector import trial_collector
 from commsim.engine.faults import schedule_faults
 from commsim.engine.recorder import Recorder
 from commsim.engine.result import TrialResult
@@ -93,9 +94,11 @@ class Simulation:
         self.radio_ranges: dict[str, float] = {}
         self.default_range = DEFAULT_RADIO_RANGE
         self.network = Network(scenario.network, self.rngs["network"], self.node_position,
-                               self.node_range, locate_many=self.node_geometry)
+                               self.node_range, locate_many=self.node_geometry,
+                               locate_all=self.all_node_geometry)
         self.tick = 0
         self._position_rows: dict | None = None  # node id -> (position array, row)
+        self._range_groups: list | None = None  # all_node_geometry's ids and ranges
         self.finished = False
         """Whether the approach's termination rule ended the trial (False: cut at
         ``max_ticks``, a censored trial)."""
@@ -120,6 +123,7 @@ class Simulation:
         if self.topology is not None:
             self.network.link = self.topology.has_link
         self.radio_ranges.update(installation.radio_ranges)
+        self._range_groups = None
 
     # ------------------------------------------------------------------ construction
     def _layout(self) -> Layout:
@@ -162,6 +166,27 @@ class Simulation:
                     xy = lists[id(arr)] = arr.tolist()
                 x, y = xy[k]
                 out[node] = (x, y, ranges.get(node, default))
+        return out
+
+    def all_node_geometry(self) -> dict[str, tuple[float, float, float]]:
+        """:meth:`node_geometry` of every robot and UAV, each position array read once
+        (the ranges are those of the last :meth:`install`).
+
+        Returns
+        -------
+        dict
+            Node id -> ``(x, y, range)`` (m), robots first, then UAVs.
+        """
+        groups = self._range_groups
+        if groups is None:  # (ids, position array, ranges) per kind of body, until install
+            w, ranges, default = self.world, self.radio_ranges, self.default_range
+            groups = self._range_groups = [
+                (list(ids), arr, [ranges.get(node, default) for node in ids])
+                for ids, arr in ((w.robots.ids, w.robots.pos), (w.uavs.ids, w.uavs.pos))]
+        out = {}
+        for ids, arr, ranges in groups:
+            out.update(zip(ids, [(x, y, r) for (x, y), r in zip(arr.tolist(), ranges,
+                                                                 strict=True)], strict=True))
         return out
 
     def node_position(self, node: str) -> tuple[float, float]:
@@ -299,7 +324,8 @@ class Simulation:
             role when it falls due.
         """
         t0, c0 = time.perf_counter(), compile_seconds()
-        self.env.run(until=self.env.process(self._ticks()))
+        with trial_collector():
+            self.env.run(until=self.env.process(self._ticks()))
         wall = time.perf_counter() - t0 - (compile_seconds() - c0)
         result = TrialResult.from_simulation(self, wall)
         result.compile_s = compile_seconds() - self._compile_start
