@@ -731,8 +731,15 @@ class HybridFormation(Approach):
         brain = self.sons.main_brain()
         if brain is not None:
             self.boundary.sweep = self.sweeps[self.unodes.index(brain)]
-        self.boundary.apply(reflect, r.pos, r.yaw, r.failed, f.half_w, f.half_h,
-                            sim.rngs["behaviour"], tick)
+        b = self.boundary
+        if b.start <= tick < b.start + b.sweep.start_tick - WARMUP_TICKS:
+            # a line still waiting at the start (or just gone): the random walkers are
+            # reflected from tick 1300 as in the original, the formation's robots not yet
+            skip = r.failed | np.array(self.connected, dtype=bool)
+            reflect(r.pos, r.yaw, skip, f.half_w, f.half_h, sim.rngs["behaviour"])
+        else:
+            b.apply(reflect, r.pos, r.yaw, r.failed, f.half_w, f.half_h,
+                    sim.rngs["behaviour"], tick)
         if tick == self.warmup_ticks or (tick > self.warmup_ticks and tick % SAMPLE_EVERY == 0):
             self.meter.measure(self.sons.graph(), brain)
         if tick <= self.warmup_ticks:
