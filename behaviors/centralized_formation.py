@@ -42,7 +42,13 @@ from .formation.brain import (
     sweep_for,
 )
 from .formation.constants import LOST_TICKS, SMALL_N, WARMUP_TICKS
-from .formation.drive import ADJUST_PX, ROBOT_DEADBAND_PX, TRAFFIC_PX_CENTRALIZED, SlotDriver
+from .formation.drive import (
+    ADJUST_PX,
+    ROBOT_DEADBAND_PX,
+    TRAFFIC_PX_CENTRALIZED,
+    SlotDriver,
+    send_drives,
+)
 from .formation.meter import SAMPLE_EVERY, HierarchyMeter
 from .formation.reflection import SOUTH_EXIT, FormationBoundary, south_exit_every_pass
 from .formation.robot import FormationRules, parse_orders, prox_rows
@@ -399,29 +405,13 @@ class CentralizedFormation(Approach):
             [self.last_px[k] for k in children], [self.last_rel[k] for k in children], slots,
             sweep.direction, nudges=not sweep.shifting)
         self.drive_ticks += 1
-        # Every message in the same order as one send each, in one call: a child's drive,
-        # then its nudge, if any.
-        send_many = self.send_many
-        if any(nudges):
-            to, kinds, payloads = [], [], []
-            for k, vec, nudge in zip(children, vectors, nudges, strict=True):
-                node = nodes[k]
-                to.append(node)
-                kinds.append("drive")
-                payloads.append(vec)
-                if nudge:
-                    to.append(node)
-                    kinds.append("adjust_left" if nudge > 0 else "adjust_right")
-                    payloads.append(None)
-            send_many(HUB, to, kinds, payloads)
-        else:
-            send_many(HUB, [nodes[k] for k in children], "drive", vectors)
+        send_drives(self.send_many, HUB, [nodes[k] for k in children], vectors, nudges)
         is_child = [slot_of[k] >= 0 for k in seen]
         for a, b in self.driver.traffic(seen, px, is_child, sweep.direction):
             net.send(HUB, nodes[a], "avoid")
             net.send(HUB, nodes[b], "avoid2")
         if sweep.shifting:
-            send_many(HUB, [nodes[k] for k in seen], "normal")
+            self.send_many(HUB, [nodes[k] for k in seen], "normal")
 
     def _robots(self, tick: int) -> None:
         r = self.sim.world.robots

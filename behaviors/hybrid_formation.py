@@ -86,6 +86,7 @@ from .formation.drive import (
     UAV_DEADBAND_PX,
     SlotDriver,
     any_close_pair,
+    send_drives,
 )
 from .formation.meter import SAMPLE_EVERY, HierarchyMeter
 from .formation.reflection import SOUTH_EXIT, FormationBoundary, south_exit_every_pass
@@ -606,21 +607,7 @@ class HybridFormation(Approach):
                                                                 not shifting)
             for i in crossing:
                 nudges[i] = 0
-            # every message in the order of one send each, in one call: a child's drive,
-            # then its nudge, if any
-            if any(nudges):
-                to, kinds, payloads = [], [], []
-                for c, vec, nudge in zip(robots, vecs, nudges, strict=True):
-                    to.append(c)
-                    kinds.append("drive")
-                    payloads.append(vec)
-                    if nudge:
-                        to.append(c)
-                        kinds.append("adjust_left" if nudge > 0 else "adjust_right")
-                        payloads.append(None)
-                net.send_many(node, to, kinds, payloads)
-            else:
-                net.send_many(node, robots, "drive", vecs)
+            send_drives(net.send_many, node, robots, vecs, nudges)
             if tick > self.warmup_ticks:
                 children = st.children
                 self.slot_errors.extend(e * mpp for c, e in zip(robots, dists, strict=True)

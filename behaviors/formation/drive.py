@@ -22,7 +22,7 @@ from .slots import as_rows
 __all__ = [
     "ADJUST_PX", "ROBOT_DEADBAND_PX", "TRAFFIC_PX_CENTRALIZED", "TRAFFIC_PX_HYBRID",
     "UAV_DEADBAND_PX", "DriveOrders", "SlotDriver", "any_close_pair", "close_pairs",
-    "sweep_pairs",
+    "send_drives", "sweep_pairs",
 ]
 
 # Drive messages (reference 5.3.4, 5.4)
@@ -217,15 +217,57 @@ def _sweep_pairs(xs: list[float], ys: list[float], dist: float) -> list[tuple[in
     return pairs
 
 
+def send_drives(send_many, sender: str, names: list, vecs: list, nudges) -> None:
+    """A parent's drive to each child and its nudge, if any, in one ``send_many`` call.
+
+    The messages go in the order one send each would give them: a child's ``drive``, then
+    its ``adjust_left`` (nudge > 0) or ``adjust_right`` (nudge < 0).
+
+    Parameters
+    ----------
+    send_many : callable
+        :meth:`commsim.network.Network.send_many` (or anything with its signature).
+    sender : str
+        The parent's node id.
+    names : list of str
+        The children's node ids.
+    vecs : list
+        Each child's drive payload, in the order of ``names``.
+    nudges : sequence of int
+        Each child's nudge: positive left, negative right, 0 none.
+
+    Examples
+    --------
+    >>> sent = []
+    >>> send_drives(lambda *a: sent.append(a), "u0", ["r0", "r1"], [(1, 0), (0, 1)], [0, -1])
+    >>> sent
+    [('u0', ['r0', 'r1', 'r1'], ['drive', 'drive', 'adjust_right'], [(1, 0), (0, 1), None])]
+    """
+    if not any(nudges):
+        send_many(sender, names, "drive", vecs)
+        return
+    to, kinds, payloads = [], [], []
+    for c, vec, nudge in zip(names, vecs, nudges, strict=True):
+        to.append(c)
+        kinds.append("drive")
+        payloads.append(vec)
+        if nudge:
+            to.append(c)
+            kinds.append("adjust_left" if nudge > 0 else "adjust_right")
+            payloads.append(None)
+    send_many(sender, to, kinds, payloads)
+
+
 @kernel
-def _sweep_kernel(xs, ys, dist):
+def _sweep_kernel(xs, ys, dist, first_only):
     """:func:`_sweep_pairs` compiled: the same stable sort, loop and arithmetic, the pairs
-    as two index arrays."""
+    as two index arrays; with ``first_only`` the sweep ends at the first pair."""
     n = xs.shape[0]
     order = np.argsort(xs, kind="mergesort")
     d2max = dist * dist
-    first = np.empty(n * (n - 1) // 2, dtype=np.int64)
-    second = np.empty(n * (n - 1) // 2, dtype=np.int64)
+    size = 1 if first_only else n * (n - 1) // 2
+    first = np.empty(size, dtype=np.int64)
+    second = np.empty(size, dtype=np.int64)
     m = 0
     for a_pos in range(n):
         i = order[a_pos]
@@ -241,28 +283,9 @@ def _sweep_kernel(xs, ys, dist):
             first[m] = i
             second[m] = j
             m += 1
+            if first_only:
+                return first[:m], second[:m]
     return first[:m], second[:m]
-
-
-@kernel
-def _any_sweep_pair(xs, ys, dist):
-    """Whether :func:`_sweep_kernel` finds any pair: the same sweep, ended at the first."""
-    n = xs.shape[0]
-    order = np.argsort(xs, kind="mergesort")
-    d2max = dist * dist
-    for a_pos in range(n):
-        i = order[a_pos]
-        xi, yi = xs[i], ys[i]
-        for b_pos in range(a_pos + 1, n):
-            j = order[b_pos]
-            dx = xs[j] - xi
-            if dx >= dist:
-                break
-            dy = ys[j] - yi
-            if dx == 0.0 or dx * dx + dy * dy >= d2max:
-                continue
-            return True
-    return False
 
 
 def any_close_pair(xs: np.ndarray, ys: np.ndarray, dist: float) -> bool:
@@ -289,8 +312,9 @@ def any_close_pair(xs: np.ndarray, ys: np.ndarray, dist: float) -> bool:
     """
     if len(xs) < 2:
         return False
-    return bool(_any_sweep_pair(np.ascontiguousarray(xs, dtype=np.float64),
-                                np.ascontiguousarray(ys, dtype=np.float64), float(dist)))
+    first, _ = _sweep_kernel(np.ascontiguousarray(xs, dtype=np.float64),
+                             np.ascontiguousarray(ys, dtype=np.float64), float(dist), True)
+    return len(first) > 0
 
 
 def sweep_pairs(xs: list[float], ys: list[float], dist: float) -> list[tuple[int, int]]:
@@ -321,7 +345,7 @@ def sweep_pairs(xs: list[float], ys: list[float], dist: float) -> list[tuple[int
     if len(xs) < 2:
         return []
     first, second = _sweep_kernel(np.array(xs, dtype=np.float64),
-                                  np.array(ys, dtype=np.float64), float(dist))
+                                  np.array(ys, dtype=np.float64), float(dist), False)
     return list(zip(first.tolist(), second.tolist(), strict=True))
 
 
