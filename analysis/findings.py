@@ -258,8 +258,12 @@ def degradation(df: pd.DataFrame, key: str, metric: str = "alpha",
     cut = _censored_note(ok, metric)
     if table.empty:
         return Findings(cut, table)
-    extra = [t for m in beside if m in ok and m != metric
-             for t in [describe_by(ok[ok[m].notna()], ["approach", key], m)] if not t.empty]
+    extra = {}  # beside column -> its table, for the columns some trial recorded
+    for m in beside:
+        if m in ok and m != metric:
+            t = describe_by(ok[ok[m].notna()], ["approach", key], m)
+            if not t.empty:
+                extra[m] = t
     sentences = []
     levels = sorted(table[key].unique())
     base = {v: ok[(ok["approach"] == baseline) & (ok[key] == v)][metric].to_numpy(float)
@@ -274,12 +278,11 @@ def degradation(df: pd.DataFrame, key: str, metric: str = "alpha",
                 f"{_value_label(first[key])} and {mean_ci(last)} at {key} = "
                 f"{_value_label(last[key])}")
         near = []
-        for t in extra:
-            rows = t[t["approach"] == appr].set_index(key)
+        for m, t in extra.items():
+            rows = t[t["approach"] == appr].set_index(key)["mean"]
             if first[key] in rows.index and last[key] in rows.index:
-                near.append(f"{METRIC_NAMES.get(rows['metric'].iloc[0], rows['metric'].iloc[0])} "
-                            f"{fmt(rows.loc[first[key], 'mean'])} and "
-                            f"{fmt(rows.loc[last[key], 'mean'])}")
+                near.append(f"{METRIC_NAMES.get(m, m)} {fmt(rows[first[key]])} and "
+                            f"{fmt(rows[last[key]])}")
         sentences.append(said + (f"; beside it, {', '.join(near)}." if near else "."))
         if appr == baseline or metric == "T" or not any(len(b) for b in base.values()):
             continue
@@ -309,7 +312,7 @@ def degradation(df: pd.DataFrame, key: str, metric: str = "alpha",
                 f"(largest Mann–Whitney U p = {fmt_p(float(ps.max()))}).")
     table["p_vs_baseline"] = p_vs
     if extra:
-        table = pd.concat([table, *extra], ignore_index=True)
+        table = pd.concat([table, *extra.values()], ignore_index=True)
     return Findings(sentences + cut, table)
 
 
