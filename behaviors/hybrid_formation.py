@@ -167,9 +167,11 @@ class HybridFormation(Approach):
                             minimum=2),
         "keep_hidden": Option(None, "a UAV keeps an unseen robot child that cannot have left "
                                     "its view (an obstacle hides its tag) and drives it from "
-                                    "where it was last seen (false: dismissed after 3 unseen "
-                                    "ticks, as the original; default: false on the study's "
-                                    "4 m field, true on larger fields)", kind=bool),
+                                    "its last sighting shifted by the UAV's own motion, or "
+                                    "from a child UAV's sighting (false: dismissed after 3 "
+                                    "unseen ticks, as the original; default: false on the "
+                                    "study's 4 m field, true on larger fields)", kind=bool,
+                              source="fix"),
         "assembly_wait": Option(None, "ticks the brain may wait after the initialisation "
                                       "until every slot of its tree is filled (0: it leaves "
                                       "at tick 1000, as the original's fixed initialisation; "
@@ -426,6 +428,11 @@ class HybridFormation(Approach):
             sightings[node] = dict(zip(names[start:end], rows[start:end], strict=True))
             start = end
         self.sons.sense(tick, sightings)
+        if self.keep_hidden:  # each UAV's own step since its last frame, in its body frame
+            c, s = np.cos(u.yaw), np.sin(u.yaw)
+            fx = ((c * u.vel[:, 0] + s * u.vel[:, 1]) * DT).tolist()
+            fy = ((c * u.vel[:, 1] - s * u.vel[:, 0]) * DT).tolist()
+            self.sons.own_step = dict(zip(self.unodes, zip(fx, fy, strict=True), strict=True))
         # what each UAV moved since its last frame: its last command, applied this tick
         self.sons.moved = {self.unodes[a]: (u.vel[a, 0] * DT, u.vel[a, 1] * DT)
                            for a in range(self.m)}

@@ -18,7 +18,7 @@ from commsim.behaviors.formation.slots import detour
 from commsim.topologies.caterpillar import caterpillar_gene, line_gene
 from commsim.topologies.gene import ROBOT, UAV
 from commsim.topologies.sons.nodes import LOST_TICKS, Child
-from commsim.topologies.sons.pose import HIDDEN_DRIFT
+from commsim.topologies.sons.pose import HIDDEN_DRIFT, ROBOT_DRIFT
 from commsim.topologies.sons.protocol import SoNS
 from commsim.topologies.sons.slots import ASSEMBLED_REACH
 
@@ -120,6 +120,42 @@ def test_with_a_view_a_hidden_robot_stays_a_child():
         s.sense(tick, {"u0": {}})
         s.uav_step("u0", [])
     assert s.uav["u0"].children["r0"].key == key
+
+
+def test_a_uav_that_knows_its_step_shifts_a_hidden_robot_by_it_and_keeps_it_longer():
+    net = FakeNet()
+    s = SoNS(net, ["u0"], ["r0"], line_gene(4))
+    s.view["u0"] = (1.136, 0.846, 1.004)
+    key = next(iter(s.slots("u0")))
+    holding(s, "u0", {"r0": (key, (0.0, 0.4, 0.0))})
+    s.own_step = {"u0": (0.0028, 0.0)}  # the brain travels 2.8 mm a tick along body x
+    for tick in range(1, 6):
+        s.sense(tick, {"u0": {}})
+        s.uav_step("u0", [])
+    ch = s.uav["u0"].children["r0"]
+    assert ch.lost == 5
+    assert ch.pose[0] == -5 * 0.0028 and ch.pose[1] == 0.4  # where it is if it stood still
+    # only the robot's own speed is unknown now: kept beyond the bound without the step
+    ticks = math.floor(0.446 / HIDDEN_DRIFT) + 1
+    assert ticks * ROBOT_DRIFT < 0.446
+    assert s.hidden("u0", Child(ROBOT, lost=ticks, pose=(0.0, 0.4, 0.0)))
+    s.own_step = {}
+    assert not s.hidden("u0", Child(ROBOT, lost=ticks, pose=(0.0, 0.4, 0.0)))
+
+
+def test_a_hidden_robot_a_child_uav_sees_is_placed_from_that_sighting():
+    s = SoNS(FakeNet(), ["u0", "u1"], ["r0"], line_gene(8))
+    st = s.uav["u0"]
+    st.children["u1"] = Child(UAV, pose=(0.0, -0.75, math.pi / 2))
+    ch = st.children["r0"] = Child(ROBOT, lost=4, pose=(0.3, -0.4, 0.0))
+    report = ({"r0": (0.1, 0.05, 0.25)}, [], 0, 0, True)
+    s._locate_below(st, ch, "r0", {"u1": report})
+    # u1's frame is turned a quarter turn: its (0.1, 0.05) is (-0.05, 0.1) in u0's frame
+    assert np.allclose(ch.pose, (-0.05, -0.65, math.pi / 2 + 0.25))
+    assert ch.lost == 1
+    other = Child(ROBOT, lost=4, pose=(0.3, -0.4, 0.0))
+    s._locate_below(st, other, "r1", {"u1": report})  # not reported: left as it was
+    assert other.pose == (0.3, -0.4, 0.0) and other.lost == 4
 
 
 # ------------------------------------------------------------------------ rank swap

@@ -11,11 +11,16 @@ import math
 
 from .nodes import Child, Sighting
 
-__all__ = ["HIDDEN_DRIFT", "PoseMixin"]
+__all__ = ["HIDDEN_DRIFT", "ROBOT_DRIFT", "PoseMixin"]
 
 HIDDEN_DRIFT = (0.10 + 0.14) * 0.04
 """How far (m) an unseen robot can get across its parent's view in one tick: a robot's
-top speed plus a UAV's, over one 0.04 s tick."""
+top speed plus a UAV's, over one 0.04 s tick (the bound when the UAV's own motion is not
+known to it)."""
+ROBOT_DRIFT = 0.10 * 0.04
+"""How far (m) an unseen robot can get from where it is estimated in one tick when its
+parent shifts the estimate by its own motion (:attr:`~.protocol.SoNS.own_step`): a
+robot's top speed over one 0.04 s tick."""
 
 
 class PoseMixin:
@@ -62,6 +67,9 @@ class PoseMixin:
         """Whether robot child ``ch`` of ``u``, unseen for ``ch.lost`` ticks, must still be
         inside ``u``'s view: it was last seen further inside than it and ``u`` can have
         moved apart since (:data:`HIDDEN_DRIFT` per tick), so an obstacle hides its tag.
+        A UAV that knows its own motion (:attr:`~.protocol.SoNS.own_step`) has shifted
+        that sighting by it (:meth:`_dead_reckon`), and only the robot's own speed is
+        unknown (:data:`ROBOT_DRIFT` per tick).
 
         Only for UAVs given a view (:attr:`view`); the others give a robot up after
         ``LOST_TICKS`` unseen ticks whatever its place, as the original does.
@@ -83,7 +91,33 @@ class PoseMixin:
         hx, hy, disc = view
         x, y = ch.pose[0], ch.pose[1]
         margin = min(hx - abs(x), hy - abs(y), disc - math.hypot(x, y))
-        return margin > ch.lost * HIDDEN_DRIFT
+        drift = ROBOT_DRIFT if u in self.own_step else HIDDEN_DRIFT
+        return margin > ch.lost * drift
+
+    def _dead_reckon(self, u: str, ch: Child) -> None:
+        """Shift the last sighting of an unseen robot child of ``u`` by ``u``'s own motion
+        over the last tick (:attr:`~.protocol.SoNS.own_step`, body frame): where the robot
+        would be if it had not moved. A UAV without a known step leaves it in place."""
+        step = self.own_step.get(u)
+        if step is not None:
+            x, y, yaw = ch.pose
+            ch.pose = (x - step[0], y - step[1], yaw)
+
+    def _locate_below(self, st, ch: Child, c: str, reports) -> None:
+        """Place robot child ``c`` (record ``ch``), which its parent (record ``st``) does
+        not see, from a child UAV's report of it: that UAV's pose composed with its
+        sighting, heading included. It then counts as unseen for one tick only, so that it
+        is kept while inside the parent's view (:meth:`hidden`) and driven from where it
+        is, not from a stale sighting (a robot driven with a stale heading turns on the
+        spot). Nothing changes if no child UAV reports it."""
+        for v, rep in reports.items():
+            vch = st.children.get(v)
+            if vch is None or vch.lost or c not in rep[0]:
+                continue
+            bx, by, yaw = rep[0][c]
+            x, y = self._in_frame(vch, (bx, by))
+            ch.pose, ch.lost = (x, y, vch.pose[2] + yaw), 1
+            return
 
     @staticmethod
     def _in_frame(ch: Child, point: tuple[float, float]) -> tuple[float, float]:

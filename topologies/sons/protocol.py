@@ -94,6 +94,9 @@ class SoNS(LinksMixin, ElectionMixin, PoseMixin, SlotsMixin, RebalanceMixin):
         to it (m); None: any free branch (the nearest reporters first)."""
         self._column_memo: dict[str, tuple] = {}
         """UAV -> (slot table, its multi-rank columns), for the rank swap."""
+        self.own_step: dict[str, tuple[float, float]] = {}
+        """UAV -> its own body-frame displacement between its last two camera frames, for
+        UAVs that keep hidden robots (set by the controller each tick; empty: unknown)."""
         self.view: dict[str, tuple[float, float, float]] = {}
         """UAV -> half extents (body x, body y) and disc radius (m) of where it sees a tag:
         such a UAV keeps an unseen robot child that cannot have left its view
@@ -250,6 +253,9 @@ class SoNS(LinksMixin, ElectionMixin, PoseMixin, SlotsMixin, RebalanceMixin):
                     ch.lost, ch.pose = 0, sc
                 else:
                     ch.lost += 1
+                    if self.own_step:
+                        self._dead_reckon(u, ch)
+                        self._locate_below(st, ch, c, reports)
             else:
                 rep = reports.get(c)
                 pose = self._relative_pose(u, rep[0]) if rep is not None else None
