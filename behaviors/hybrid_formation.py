@@ -59,6 +59,7 @@ from commsim.topologies.balanced import DEFAULT_BRANCHING, balanced_gene
 from commsim.topologies.caterpillar import caterpillar_gene, original_gene
 from commsim.topologies.gene import UAV
 from commsim.topologies.sons.protocol import RECRUIT_BACKOFF, SoNS
+from commsim.topologies.sons.rebalance import HANDUP_WAIT
 
 from .boundary import reflect
 from .formation.altitude import (
@@ -262,6 +263,8 @@ class HybridFormation(Approach):
                          recruit_backoff=self.opts["recruit_backoff"],
                          join_radius=JOIN_RADIUS if self.tall else None)
         self.sons.on_new_brain = self._on_new_brain
+        if sim.scenario.field_width > STUDY_FIELD:  # derived, beyond the study's field
+            self.sons.handup_wait = HANDUP_WAIT
         self.mpp = LOW_CAMERA.metres_per_pixel(UAV_Z)
         self.leds = led_lines(sim.field)
         self.driver = SlotDriver(traffic_px=TRAFFIC_PX_HYBRID)

@@ -20,6 +20,7 @@ from commsim.topologies.gene import ROBOT, UAV
 from commsim.topologies.sons.nodes import LOST_TICKS, Child
 from commsim.topologies.sons.pose import HIDDEN_DRIFT, ROBOT_DRIFT
 from commsim.topologies.sons.protocol import SoNS
+from commsim.topologies.sons.rebalance import HANDUP_REACH, HANDUP_WAIT
 from commsim.topologies.sons.slots import ASSEMBLED_REACH
 
 
@@ -156,6 +157,44 @@ def test_a_hidden_robot_a_child_uav_sees_is_placed_from_that_sighting():
     other = Child(ROBOT, lost=4, pose=(0.3, -0.4, 0.0))
     s._locate_below(st, other, "r1", {"u1": report})  # not reported: left as it was
     assert other.pose == (0.3, -0.4, 0.0) and other.lost == 4
+
+
+def _handed_up(handup_wait):
+    """u1 (child of u0) holds r0, handed up to u0 and sitting at the point u0 asked for."""
+    net = FakeNet()
+    s = SoNS(net, ["u0", "u1"], ["r0"], line_gene(8))
+    s.handup_wait = handup_wait
+    s.uav["u1"].parent = "u0"
+    s.uav["u1"].children["r0"] = Child(ROBOT, pose=(0.05, 0.3, 0.0), handoff="u0",
+                                       point=(0.0, 0.3))
+    return s, net
+
+
+def test_a_robot_handed_up_and_not_taken_becomes_a_spare_again():
+    s, net = _handed_up(HANDUP_WAIT)
+    ch = s.uav["u1"].children["r0"]
+    for _ in range(HANDUP_WAIT):
+        s._rebalance("u1")
+    assert ch.handoff == "u0" and s._spare("u1") == 0  # still waiting: not a spare
+    s._rebalance("u1")
+    assert ch.handoff is None and ch.point is None and s._spare("u1") == 1
+    assert ("u1", "r0", "assign", None) in net.sent
+
+
+def test_without_a_hand_up_wait_a_robot_handed_up_waits_for_the_parent():
+    s, _ = _handed_up(None)
+    for _ in range(3 * HANDUP_WAIT):
+        s._rebalance("u1")
+    assert s.uav["u1"].children["r0"].handoff == "u0"
+
+
+def test_a_robot_handed_up_still_on_its_way_keeps_going():
+    s, _ = _handed_up(HANDUP_WAIT)
+    ch = s.uav["u1"].children["r0"]
+    ch.pose = (0.0, 0.3 + 2 * HANDUP_REACH, 0.0)
+    for _ in range(2 * HANDUP_WAIT):
+        s._rebalance("u1")
+    assert ch.handoff == "u0" and ch.waited == 0
 
 
 # ------------------------------------------------------------------------ rank swap

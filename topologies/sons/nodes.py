@@ -38,6 +38,8 @@ class Child:
     are its sub-tree's)."""
     complete: bool = False
     """UAV children: whether its sub-tree reported every slot and branch held."""
+    waited: int = 0
+    """Robot children handed up to the parent: ticks they have waited at the point."""
     told: tuple | None = None
     """UAV children: the (brain, heirs) last sent in "brain" (sent again on change)."""
 

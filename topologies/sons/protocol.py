@@ -94,6 +94,10 @@ class SoNS(LinksMixin, ElectionMixin, PoseMixin, SlotsMixin, RebalanceMixin):
         to it (m); None: any free branch (the nearest reporters first)."""
         self._column_memo: dict[str, tuple] = {}
         """UAV -> (slot table, its multi-rank columns), for the rank swap."""
+        self.handup_wait: int | None = None
+        """Ticks a robot handed up to the parent waits at the point it was sent to before
+        its UAV makes it a spare again (:data:`~.rebalance.HANDUP_WAIT`); None: it waits
+        until the parent takes it."""
         self.own_step: dict[str, tuple[float, float]] = {}
         """UAV -> its own body-frame displacement between its last two camera frames, for
         UAVs that keep hidden robots (set by the controller each tick; empty: unknown)."""

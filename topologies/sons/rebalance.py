@@ -12,10 +12,18 @@ import math
 
 from ..gene import ROBOT, UAV
 
-__all__ = ["ASK_EVERY", "RebalanceMixin"]
+__all__ = ["ASK_EVERY", "HANDUP_REACH", "HANDUP_WAIT", "RebalanceMixin"]
 
 ASK_EVERY = 10
 """Ticks between a parent's requests for a spare robot from its child UAVs (new)."""
+HANDUP_REACH = 0.25
+"""A robot handed up to the parent is there once within this distance (m, one slot pitch)
+of the point the parent asked for (new)."""
+HANDUP_WAIT = 100
+"""Ticks a robot handed up waits there for the parent to take it before it is a spare
+again (new; :attr:`~.protocol.SoNS.handup_wait`): the parent's need may have been filled
+otherwise, and a robot handed up is not reported as a spare, so nobody would ask for it
+again."""
 
 
 def _d2(a, b) -> float:
@@ -163,6 +171,14 @@ class RebalanceMixin:
                 kids[c].handoff = kids[c].point = None
             elif h is not None and h != st.parent:
                 flight.setdefault(h, []).append(c)
+            elif h is not None and self.handup_wait is not None and (
+                    kids[c].point is not None
+                    and _d2(kids[c].pose, kids[c].point) <= HANDUP_REACH ** 2):
+                kids[c].waited += 1  # handed up and there: the parent should take it
+                if kids[c].waited > self.handup_wait:
+                    kids[c].handoff = kids[c].point = None
+                    kids[c].waited = 0
+                    self._send(u, c, "assign", None)
         for h, going in flight.items():
             to = kids[h]
             direct = self._direct(u, to)
