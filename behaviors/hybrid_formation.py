@@ -52,7 +52,7 @@ from commsim.config.options import Option
 from commsim.config.scenario import STUDY_FIELD
 from commsim.engine.approach import Approach, Installation
 from commsim.engine.registry import register
-from commsim.physics.camera import detect_all
+from commsim.physics.camera import TagDetector, detect_all
 from commsim.physics.kinematics import DT
 from commsim.physics.world import UAVs
 from commsim.topologies.balanced import DEFAULT_BRANCHING, balanced_gene
@@ -251,7 +251,6 @@ class HybridFormation(Approach):
         w = sim.world
         self.n, self.m = len(w.robots), len(w.uavs)
         self.rnodes = list(w.robots.ids)
-        self._rnode_array = np.array(self.rnodes, dtype=object)
         self.unodes = list(w.uavs.ids)
         self.tall = any(cam is not LOW_CAMERA for cam in self.cameras)
         """Whether any branch of the gene flies high (a balanced tree)."""
@@ -268,6 +267,8 @@ class HybridFormation(Approach):
         self.driver_of = [self.driver] * self.m
         """Each UAV's slot driver (pixel thresholds of its camera)."""
         self.low = np.ones(self.m, dtype=bool)
+        self.detector = TagDetector(LOW_CAMERA, self.m, self.n, w.obstacles)
+        """The low camera of every UAV (a high UAV's row is replaced by the tree camera's)."""
         self.high_uavs = np.zeros(0, dtype=np.int64)
         self.held = [None] * self.m
         """The gene branch each UAV flies for (its altitude follows it)."""
@@ -408,27 +409,27 @@ class HybridFormation(Approach):
     def _sense(self, tick: int) -> None:
         w = self.sim.world
         u, r = w.uavs, w.robots
-        seen, bx, by = detect_all(LOW_CAMERA, u.pos, u.yaw, u.z, r.pos, r.yaw,
-                                  w.obstacles, live=~u.failed & self.low)
+        det = self.detector
+        seen, bx, by, _ = det(u.pos, u.yaw, u.z, r.pos, r.yaw, live=~u.failed & self.low)
         if len(self.high_uavs):  # the balanced tree's high UAVs: the other camera
             h = self.high_uavs
             hs, hx, hy = detect_all(TREE_CAMERA, u.pos[h], u.yaw[h], u.z[h], r.pos, r.yaw,
                                     w.obstacles, live=~u.failed[h])
             seen[h], bx[h], by[h] = hs, hx, hy
         self._close_pair = None  # found when the traffic rule first asks, this tick
-        ua, rk = np.nonzero(seen)  # row-major: by UAV, then by robot
-        names = self._rnode_array[rk].tolist()
-        rows = list(zip(bx[ua, rk].tolist(), by[ua, rk].tolist(),
-                        (r.yaw[rk] - u.yaw[ua]).tolist(), strict=True))
-        ends = np.searchsorted(ua, np.arange(1, self.m + 1)).tolist()
+        ks, xs, ys, rel, counts = det.sightings(u.yaw, r.yaw)  # by UAV, then by robot
+        rnodes = self.rnodes
+        names = [rnodes[k] for k in ks]
+        rows = list(zip(xs, ys, rel, strict=True))
         sightings, start = {}, 0
-        for node, end in zip(self.unodes, ends, strict=True):
+        for node, count in zip(self.unodes, counts, strict=True):
+            end = start + count
             sightings[node] = dict(zip(names[start:end], rows[start:end], strict=True))
             start = end
         self.sons.sense(tick, sightings)
         # what each UAV moved since its last frame: its last command, applied this tick
-        self.sons.moved = {self.unodes[a]: (u.vel[a, 0] * DT, u.vel[a, 1] * DT)
-                           for a in range(self.m)}
+        self.sons.moved = {node: (vx * DT, vy * DT)
+                           for node, (vx, vy, _) in zip(self.unodes, u.vel.tolist(), strict=True)}
 
     @property
     def close_pair(self) -> bool:

@@ -475,6 +475,7 @@ class TagDetector:
         self._ob = _NO_OBSTACLES if obstacles is None else obstacles.args()
         self._cam = (float(camera.focal), float(camera.near), float(camera.far))
         self._offset = camera.mount + TAG_Z
+        self._flat = None  # the flat buffers of sightings(), made at its first call
 
     def __call__(self, upos: np.ndarray, uyaw: np.ndarray, uz: np.ndarray, pos: np.ndarray,
                  yaw: np.ndarray, live: np.ndarray | None = None):
@@ -531,6 +532,44 @@ class TagDetector:
                 *self._ob, HALF, self.seen, self.bx, self.by, self.counts)
         return lambda: self._run(args)
 
+    def sightings(self, uyaw: np.ndarray, yaw: np.ndarray):
+        """The detections of the last call as flat lists, UAV by UAV (one compiled pass).
+
+        Parameters
+        ----------
+        uyaw, yaw : numpy.ndarray
+            The UAV and robot yaws of that call (radians).
+
+        Returns
+        -------
+        robots : list of int
+            The robot index of each detection: UAV 0's in robot order, then UAV 1's, ...
+        bx, by : list of float
+            The robot's offset in the UAV's body frame (m).
+        rel_yaw : list of float
+            The robot's yaw less the UAV's (radians).
+        counts : list of int
+            Detections per UAV (the lists' runs).
+
+        Examples
+        --------
+        >>> det = TagDetector(BEACON_CAMERA, 2, 2)
+        >>> _ = det(np.array([[0.0, 0.0], [1.0, 0.0]]), np.zeros(2), np.full(2, 0.3),
+        ...         np.array([[0.5, 0.0], [1.2, 0.0]]), np.array([0.0, 0.5]))
+        >>> ks, bx, by, rel, counts = det.sightings(np.zeros(2), np.array([0.0, 0.5]))
+        >>> ks, [round(x, 2) for x in bx], rel, counts
+        ([0, 0, 1], [0.5, -0.5, 0.2], [0.0, 0.0, 0.5], [1, 2])
+        """
+        if self._flat is None:
+            size = self.seen.size
+            self._flat = (np.zeros(size, dtype=np.int64), np.zeros(size), np.zeros(size),
+                          np.zeros(size))
+        ks, xs, ys, rs = self._flat
+        j = _compact(self.seen, self.bx, self.by, _f64(uyaw), _f64(yaw), ks, xs, ys, rs,
+                     self.counts)
+        return (ks[:j].tolist(), xs[:j].tolist(), ys[:j].tolist(), rs[:j].tolist(),
+                self.counts.tolist())
+
     def _run(self, args):
         if self.seen.size:
             _detect_all(*args)
@@ -538,6 +577,22 @@ class TagDetector:
             self.seen[:] = False
             self.counts[:] = 0
         return self.seen, self.bx, self.by, self.counts
+
+
+@kernel
+def _compact(seen, bx, by, uyaw, yaw, ks, xs, ys, rs, counts):
+    """The detections of ``seen`` into flat arrays, UAV by UAV; returns how many."""
+    m, n = seen.shape
+    j = 0
+    for a in range(m):
+        c = 0
+        for k in range(n):
+            if seen[a, k]:
+                ks[j], xs[j], ys[j], rs[j] = k, bx[a, k], by[a, k], yaw[k] - uyaw[a]
+                j += 1
+                c += 1
+        counts[a] = c
+    return j
 
 
 def _dead(m: int, live) -> np.ndarray:
