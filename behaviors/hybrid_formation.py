@@ -560,7 +560,6 @@ class HybridFormation(Approach):
         if not st.children:
             return
         net = self.sim.network
-        send = net.send
         is_brain = st.parent is None
         direction = self.direction[a]
         snap = self._snapshot(a, tick)
@@ -572,11 +571,17 @@ class HybridFormation(Approach):
         table = self.sons.slots(node)
         robots, px, rel, slot = [], [], [], []
         crossing = []  # robots on their way across the line: not in a lane, no nudges
+        uavs = ([], [], [])  # the UAV children's orders: sent first, in the drives' call
         for c, ch in st.children.items():
             if ch.kind == UAV:
-                self._drive_uav(a, node, c, ch, snap)
+                uto, ukind, upay = uavs
+                uto.append(c)
+                ukind.append("drive")
+                upay.append((self._uav_vector(a, node, c, ch), ch.pose, snap))
                 if reverse:
-                    send(node, c, "reverseMove")
+                    uto.append(c)
+                    ukind.append("reverseMove")
+                    upay.append(None)
                 continue
             sc = seen.get(c)
             if sc is None:
@@ -608,11 +613,13 @@ class HybridFormation(Approach):
                                                                 not shifting)
             for i in crossing:
                 nudges[i] = 0
-            send_drives(net.send_many, node, robots, vecs, nudges)
+            send_drives(net.send_many, node, robots, vecs, nudges, uavs)
             if tick > self.warmup_ticks:
                 children = st.children
                 self.slot_errors.extend(e * mpp for c, e in zip(robots, dists, strict=True)
                                         if children[c].key is not None)
+        elif uavs[0]:
+            net.send_many(node, *uavs)
         self._traffic(a, node, is_brain, direction)
         if shifting and seen:
             net.send_many(node, list(seen), "normal")
@@ -626,18 +633,20 @@ class HybridFormation(Approach):
             memo[:] = [table, (min(xs), max(xs))]
         return memo[1]
 
-    def _drive_uav(self, a: int, node: str, c: str, ch, snap) -> None:
+    def _uav_vector(self, a: int, node: str, c: str, ch) -> tuple[float, float]:
+        """The unit drive of UAV ``a``'s child UAV ``c`` to its slot, in the child's frame
+        ((0, 0) within the deadband or without a slot)."""
         t = self.sons.target_of(node, c)
+        if t is None:
+            return (0.0, 0.0)
         x, y, phi = ch.pose
-        vec = (0.0, 0.0)
-        if t is not None:
-            ex, ey = t[0] - x, t[1] - y
-            d = math.hypot(ex, ey)
-            if d > UAV_DEADBAND_PX * self.mpp_of[a]:
-                ex, ey = ex / d, ey / d
-                cp, sp = math.cos(phi), math.sin(phi)
-                vec = (cp * ex + sp * ey, -sp * ex + cp * ey)
-        self.sim.network.send(node, c, "drive", (vec, ch.pose, snap))
+        ex, ey = t[0] - x, t[1] - y
+        d = math.hypot(ex, ey)
+        if d <= UAV_DEADBAND_PX * self.mpp_of[a]:
+            return (0.0, 0.0)
+        ex, ey = ex / d, ey / d
+        cp, sp = math.cos(phi), math.sin(phi)
+        return (cp * ex + sp * ey, -sp * ex + cp * ey)
 
     def _traffic(self, a: int, node: str, is_brain: bool, direction: int) -> None:
         """avoid/avoid2 (reference 5.3.4), with the child-UAV south bug (10.2 item 10).

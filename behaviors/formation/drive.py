@@ -217,7 +217,8 @@ def _sweep_pairs(xs: list[float], ys: list[float], dist: float) -> list[tuple[in
     return pairs
 
 
-def send_drives(send_many, sender: str, names: list, vecs: list, nudges) -> None:
+def send_drives(send_many, sender: str, names: list, vecs: list, nudges,
+                first: tuple[list, list, list] | None = None) -> None:
     """A parent's drive to each child and its nudge, if any, in one ``send_many`` call.
 
     The messages go in the order one send each would give them: a child's ``drive``, then
@@ -235,6 +236,9 @@ def send_drives(send_many, sender: str, names: list, vecs: list, nudges) -> None
         Each child's drive payload, in the order of ``names``.
     nudges : sequence of int
         Each child's nudge: positive left, negative right, 0 none.
+    first : tuple of three lists, optional
+        Receivers, kinds and payloads of messages that go before the drives, in the same
+        call (a parent's orders to its UAV children). The lists are extended in place.
 
     Examples
     --------
@@ -242,11 +246,18 @@ def send_drives(send_many, sender: str, names: list, vecs: list, nudges) -> None
     >>> send_drives(lambda *a: sent.append(a), "u0", ["r0", "r1"], [(1, 0), (0, 1)], [0, -1])
     >>> sent
     [('u0', ['r0', 'r1', 'r1'], ['drive', 'drive', 'adjust_right'], [(1, 0), (0, 1), None])]
+    >>> sent.clear(); first = (["u1"], ["reverseMove"], [None])
+    >>> send_drives(lambda *a: sent.append(a), "u0", ["r0"], [(1, 0)], [0], first)
+    >>> sent
+    [('u0', ['u1', 'r0'], ['reverseMove', 'drive'], [None, (1, 0)])]
     """
-    if not any(nudges):
-        send_many(sender, names, "drive", vecs)
-        return
-    to, kinds, payloads = [], [], []
+    if first is None or not first[0]:
+        if not any(nudges):
+            send_many(sender, names, "drive", vecs)
+            return
+        to, kinds, payloads = [], [], []
+    else:
+        to, kinds, payloads = first
     for c, vec, nudge in zip(names, vecs, nudges, strict=True):
         to.append(c)
         kinds.append("drive")
