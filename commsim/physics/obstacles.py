@@ -41,6 +41,8 @@ SNAP_DISTANCE = SIDE * math.sqrt(2)
 """Centre distance below which a new obstacle joins a cluster: the boxes could overlap."""
 UNIT_TOLERANCE = 0.01
 """A layout's quaternions must have unit length within this (the shipped files: 1e-6)."""
+DRAW_BLOCK = 256
+"""Draws (three uniforms each) :func:`generate_layout` takes from its stream at a time."""
 
 
 @dataclass
@@ -283,7 +285,9 @@ def generate_layout(n: int, rng: np.random.Generator, half_w: float = 2.0, half_
     n : int
         Number of obstacles (>= 0).
     rng : numpy.random.Generator
-        The trial's ``"layout"`` stream.
+        The trial's ``"layout"`` stream, used for nothing else: the numbers are those of
+        one ``rng.uniform`` per coordinate, but taken in blocks of :data:`DRAW_BLOCK`
+        draws, so the stream ends further on than the draws used.
     half_w, half_h : float, default 2.0
         Half width and half height of the field (m).
     cluster_max : int, default 2
@@ -331,14 +335,18 @@ def generate_layout(n: int, rng: np.random.Generator, half_w: float = 2.0, half_
     def key(x, y):
         return int(math.floor(x / CLUSTER_BUFFER)), int(math.floor(y / CLUSTER_BUFFER))
 
-    def near(x, y):
+    def near(x, y) -> list[int]:
         kx, ky = key(x, y)
+        out: list[int] = []
         for dx in (-1, 0, 1):
             for dy in (-1, 0, 1):
-                yield from buckets.get((kx + dx, ky + dy), ())
+                got = buckets.get((kx + dx, ky + dy))
+                if got:
+                    out.extend(got)
+        return out
 
-    def conflicts(x, y, own_cluster):
-        for k in near(x, y):
+    def conflicts(x, y, own_cluster, around=None):
+        for k in near(x, y) if around is None else around:
             if cluster[k] == own_cluster:
                 continue
             if abs(xy[k][0] - x) < CLUSTER_BUFFER and abs(xy[k][1] - y) < CLUSTER_BUFFER:
@@ -353,6 +361,10 @@ def generate_layout(n: int, rng: np.random.Generator, half_w: float = 2.0, half_
         members[c].append(k)
         buckets.setdefault(key(x, y), []).append(k)
 
+    # Each draw is three uniforms (x, y, yaw), taken from blocks of the stream: the same
+    # numbers, in the same order, as rng.uniform(low, high) one at a time gives
+    # (low + (high - low) * u), at a fraction of the per-call cost.
+    block, used = [], 0
     attempts = 0
     while len(xy) < n:
         attempts += 1
@@ -361,9 +373,15 @@ def generate_layout(n: int, rng: np.random.Generator, half_w: float = 2.0, half_
                               f"cannot place {n} obstacles on a {2 * half_w:g} x {2 * half_h:g} m "
                               f"field with 0.20 m cluster and 0.18 m edge buffers "
                               f"(placed {len(xy)} in {max_attempts} draws)")
-        x, y = rng.uniform(-lim_x, lim_x), rng.uniform(-lim_y, lim_y)
-        t = rng.uniform(0.0, 2 * math.pi)
-        close = [k for k in near(x, y) if math.hypot(xy[k][0] - x, xy[k][1] - y) < SNAP_DISTANCE]
+        if used == len(block):
+            block, used = rng.random(3 * DRAW_BLOCK).tolist(), 0
+        ux, uy, ut = block[used], block[used + 1], block[used + 2]
+        used += 3
+        x = -lim_x + (lim_x - -lim_x) * ux
+        y = -lim_y + (lim_y - -lim_y) * uy
+        t = 0.0 + (2 * math.pi - 0.0) * ut
+        around = near(x, y)
+        close = [k for k in around if math.hypot(xy[k][0] - x, xy[k][1] - y) < SNAP_DISTANCE]
         if close:
             k = min(close, key=lambda m: math.hypot(xy[m][0] - x, xy[m][1] - y))
             c = cluster[k]
@@ -377,7 +395,7 @@ def generate_layout(n: int, rng: np.random.Generator, half_w: float = 2.0, half_
                 continue
             add(sx, sy, yaw[k], c)
         else:
-            if conflicts(x, y, -1):
+            if conflicts(x, y, -1, around):
                 continue
             members.append([])
             add(x, y, t, len(members) - 1)
