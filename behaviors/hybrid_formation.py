@@ -322,6 +322,7 @@ class HybridFormation(Approach):
             wait = assembly_wait(self.width) if sim.scenario.field_width > STUDY_FIELD else 0
         self.wait_until = self.warmup_ticks + wait
         """Last tick a brain waits at the start for its formation to be assembled."""
+        self.sons.report_assembly = wait > 0  # nobody asks otherwise
         self.left_at: int | None = None
         """Tick the line left the start (the first tick of travel)."""
         if not self.tall:
@@ -508,6 +509,7 @@ class HybridFormation(Approach):
             sweep.postpone(tick)
             return
         self.left_at = tick
+        self.sons.report_assembly = False  # the question is answered for good
 
     def _child_motion(self, a: int, parent: str, inbox) -> None:
         vec = None

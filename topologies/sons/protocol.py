@@ -112,6 +112,10 @@ class SoNS(LinksMixin, ElectionMixin, PoseMixin, SlotsMixin, RebalanceMixin):
         self.brain_changes: list[tuple[int, str, str]] = []
         """(tick, old brain, new brain) for every election after a brain loss."""
         self.tick = 0
+        self.report_assembly = True
+        """Whether reports carry the sub-tree's :meth:`~.slots.SlotsMixin.assembled` flag
+        (else False): only a brain waiting at the start reads it, and it costs a walk of
+        the slots every report."""
         self.on_new_brain = None
         """Callback ``f(uav, old_brain)`` when a UAV elects itself brain after a loss."""
 
@@ -231,7 +235,8 @@ class SoNS(LinksMixin, ElectionMixin, PoseMixin, SlotsMixin, RebalanceMixin):
         first), spare robots, how many of those slots are its own, and whether its whole
         sub-tree is assembled (:meth:`~.slots.SlotsMixin.assembled`)."""
         need, own = self._need(u, with_own=True)
-        return self.seen[u], need, self._spare(u), own, self.assembled(u)
+        return (self.seen[u], need, self._spare(u), own,
+                self.report_assembly and self.assembled(u))
 
     def _drop_child(self, st: UavNode, c: str) -> None:
         ch = st.children.pop(c, None)
