@@ -86,6 +86,7 @@ from .formation.drive import (
     UAV_DEADBAND_PX,
     SlotDriver,
     any_close_pair,
+    any_pair_within,
     send_drives,
 )
 from .formation.meter import SAMPLE_EVERY, HierarchyMeter
@@ -448,13 +449,13 @@ class HybridFormation(Approach):
     def _any_close_pair(self, pos: np.ndarray) -> bool:
         """Whether any two robots are closer than the traffic distance.
 
-        Up to SMALL_N robots from the full distance matrix; beyond, the pairs of
+        Up to SMALL_N robots every pair (:func:`~.formation.drive.any_pair_within`);
+        beyond, the pairs of
         :func:`~.formation.drive.close_pairs` swept for in compiled code and the sweep
         stopped at the first (:func:`~.formation.drive.any_close_pair`).
         """
         if self.n <= SMALL_N:
-            d = pos[:, None, :] - pos[None, :, :]
-            return bool(((d * d).sum(axis=2) < self.traffic_d2).sum() > self.n)
+            return any_pair_within(pos, self.traffic_d2)
         return any_close_pair(pos[:, 0], pos[:, 1], math.sqrt(self.traffic_d2))
 
     def _uav(self, a: int, tick: int) -> None:

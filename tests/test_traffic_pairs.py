@@ -39,3 +39,22 @@ def test_any_close_pair_is_whether_close_pairs_finds_one(seed):
     if seed % 3 == 0:  # ranks sharing one x: only pairs at different x count
         xs = np.round(xs / 20.0) * 20.0
     assert any_close_pair(xs, ys, 5.7) == bool(close_pairs(xs.tolist(), ys.tolist(), 5.7))
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_any_pair_within_is_the_full_distance_matrix_test(seed):
+    """The compiled all-pairs test answers as the distance matrix it replaced, ties and
+    duplicates included (a pair at exactly the distance does not count)."""
+    from commsim.behaviors.formation.drive import any_pair_within
+
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(0, 40))
+    pos = rng.uniform(-1.0, 1.0, (n, 2)) * float(rng.choice([0.2, 1.0, 5.0]))
+    if seed % 4 == 1:  # on a grid of the pair distance: pairs at exactly it
+        pos = np.round(pos / 0.1) * 0.1
+    if seed % 5 == 2 and n > 1:  # exact duplicates
+        pos[1] = pos[0]
+    d2 = 0.1 ** 2
+    d = pos[:, None, :] - pos[None, :, :]
+    expected = bool(((d * d).sum(axis=2) < d2).sum() > n)
+    assert any_pair_within(pos, d2) is expected

@@ -21,8 +21,8 @@ from .slots import as_rows
 
 __all__ = [
     "ADJUST_PX", "ROBOT_DEADBAND_PX", "TRAFFIC_PX_CENTRALIZED", "TRAFFIC_PX_HYBRID",
-    "UAV_DEADBAND_PX", "DriveOrders", "SlotDriver", "any_close_pair", "close_pairs",
-    "send_drives", "sweep_pairs",
+    "UAV_DEADBAND_PX", "DriveOrders", "SlotDriver", "any_close_pair", "any_pair_within",
+    "close_pairs", "send_drives", "sweep_pairs",
 ]
 
 # Drive messages (reference 5.3.4, 5.4)
@@ -297,6 +297,44 @@ def _sweep_kernel(xs, ys, dist, first_only):
             if first_only:
                 return first[:m], second[:m]
     return first[:m], second[:m]
+
+
+@kernel
+def _any_within(pos, d2):
+    n = pos.shape[0]
+    for i in range(n):
+        xi, yi = pos[i, 0], pos[i, 1]
+        for j in range(i + 1, n):
+            dx, dy = xi - pos[j, 0], yi - pos[j, 1]
+            if dx * dx + dy * dy < d2:
+                return True
+    return False
+
+
+def any_pair_within(pos: np.ndarray, d2: float) -> bool:
+    """Whether any two of the points are closer than ``sqrt(d2)``: every pair, compiled
+    (for a few points, where a sort and sweep does not pay).
+
+    Parameters
+    ----------
+    pos : numpy.ndarray
+        (n, 2) float64 positions, C-contiguous.
+    d2 : float
+        The squared distance; pairs at exactly that squared distance do not count.
+
+    Returns
+    -------
+    bool
+        True when some pair has ``dx**2 + dy**2 < d2``.
+
+    Examples
+    --------
+    >>> any_pair_within(np.array([[0.0, 0.0], [1.0, 0.0]]), 1.5 ** 2)
+    True
+    >>> any_pair_within(np.array([[0.0, 0.0], [1.5, 0.0]]), 1.5 ** 2)
+    False
+    """
+    return bool(_any_within(pos, float(d2)))
 
 
 def any_close_pair(xs: np.ndarray, ys: np.ndarray, dist: float) -> bool:
