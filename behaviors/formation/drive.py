@@ -36,6 +36,10 @@ TRAFFIC_PX_HYBRID = 24.0
 """Traffic-rule distance in the hybrid's pixels, 8.6 cm (reference 5.3.4)."""
 TRAFFIC_PX_CENTRALIZED = 5.7
 """Traffic-rule distance in the centralized UAV's pixels, 8.5 cm (reference 5.4)."""
+PLAIN_SWEEP_N = 16
+"""Below this many robots the traffic sweep runs as plain Python: the compiled one's
+fixed cost (two arrays in, two out, a dispatch) is larger there (measured at 8 robots:
+about 3 against 6 microseconds)."""
 
 
 # ------------------------------------------------------------------------ parent side
@@ -156,7 +160,8 @@ class SlotDriver:
         and ahead of A along the travel direction ("avoid" to A, "avoid2" to B).
 
         Pairs come in the order of a sort and sweep along body x (A's rank in x, then
-        B's). Up to ``SMALL_N`` robots that sweep runs as it is; beyond, the close pairs
+        B's). Up to ``SMALL_N`` robots that sweep runs as it is (compiled from
+        ``PLAIN_SWEEP_N``); beyond, the close pairs
         come from a grid of traffic-distance cells (:func:`close_pairs`), O(n) for robots
         that cannot overlap, where the sweep costs O(n x robots in a rank).
 
@@ -189,7 +194,8 @@ class SlotDriver:
         xs = [p[0] for p in as_rows(robot_px)]
         ys = [p[1] for p in as_rows(robot_px)]
         child = as_rows(is_child)
-        close = sweep_pairs if n <= SMALL_N else close_pairs
+        close = (_sweep_pairs if n < PLAIN_SWEEP_N else sweep_pairs) if n <= SMALL_N \
+            else close_pairs
         pairs = []
         for i, j in close(xs, ys, self.traffic_px):
             # j has the larger body x: it is ahead of i when travelling along +x
