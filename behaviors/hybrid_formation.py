@@ -52,7 +52,7 @@ from commsim.config.options import Option
 from commsim.config.scenario import STUDY_FIELD
 from commsim.engine.approach import Approach, Installation
 from commsim.engine.registry import register
-from commsim.physics.camera import detect_all
+from commsim.physics.camera import TagDetector, detect_all
 from commsim.physics.kinematics import DT
 from commsim.physics.world import UAVs
 from commsim.topologies.balanced import DEFAULT_BRANCHING, balanced_gene
@@ -87,6 +87,7 @@ from .formation.drive import (
     UAV_DEADBAND_PX,
     SlotDriver,
     any_close_pair,
+    any_pair_within,
     send_drives,
 )
 from .formation.meter import SAMPLE_EVERY, HierarchyMeter
@@ -254,7 +255,6 @@ class HybridFormation(Approach):
         w = sim.world
         self.n, self.m = len(w.robots), len(w.uavs)
         self.rnodes = list(w.robots.ids)
-        self._rnode_array = np.array(self.rnodes, dtype=object)
         self.unodes = list(w.uavs.ids)
         self.tall = any(cam is not LOW_CAMERA for cam in self.cameras)
         """Whether any branch of the gene flies high (a balanced tree)."""
@@ -273,6 +273,8 @@ class HybridFormation(Approach):
         self.driver_of = [self.driver] * self.m
         """Each UAV's slot driver (pixel thresholds of its camera)."""
         self.low = np.ones(self.m, dtype=bool)
+        self.detector = TagDetector(LOW_CAMERA, self.m, self.n, w.obstacles)
+        """The low camera of every UAV (a high UAV's row is replaced by the tree camera's)."""
         self.high_uavs = np.zeros(0, dtype=np.int64)
         self.held = [None] * self.m
         """The gene branch each UAV flies for (its altitude follows it)."""
@@ -326,6 +328,7 @@ class HybridFormation(Approach):
             wait = assembly_wait(self.width) if sim.scenario.field_width > STUDY_FIELD else 0
         self.wait_until = self.warmup_ticks + wait
         """Last tick a brain waits at the start for its formation to be assembled."""
+        self.sons.report_assembly = wait > 0  # nobody asks otherwise
         self.left_at: int | None = None
         """Tick the line left the start (the first tick of travel)."""
         if not self.tall:
@@ -413,21 +416,21 @@ class HybridFormation(Approach):
     def _sense(self, tick: int) -> None:
         w = self.sim.world
         u, r = w.uavs, w.robots
-        seen, bx, by = detect_all(LOW_CAMERA, u.pos, u.yaw, u.z, r.pos, r.yaw,
-                                  w.obstacles, live=~u.failed & self.low)
+        det = self.detector
+        seen, bx, by, _ = det(u.pos, u.yaw, u.z, r.pos, r.yaw, live=~u.failed & self.low)
         if len(self.high_uavs):  # the balanced tree's high UAVs: the other camera
             h = self.high_uavs
             hs, hx, hy = detect_all(TREE_CAMERA, u.pos[h], u.yaw[h], u.z[h], r.pos, r.yaw,
                                     w.obstacles, live=~u.failed[h])
             seen[h], bx[h], by[h] = hs, hx, hy
         self._close_pair = None  # found when the traffic rule first asks, this tick
-        ua, rk = np.nonzero(seen)  # row-major: by UAV, then by robot
-        names = self._rnode_array[rk].tolist()
-        rows = list(zip(bx[ua, rk].tolist(), by[ua, rk].tolist(),
-                        (r.yaw[rk] - u.yaw[ua]).tolist(), strict=True))
-        ends = np.searchsorted(ua, np.arange(1, self.m + 1)).tolist()
+        ks, xs, ys, rel, counts = det.sightings(u.yaw, r.yaw)  # by UAV, then by robot
+        rnodes = self.rnodes
+        names = [rnodes[k] for k in ks]
+        rows = list(zip(xs, ys, rel, strict=True))
         sightings, start = {}, 0
-        for node, end in zip(self.unodes, ends, strict=True):
+        for node, count in zip(self.unodes, counts, strict=True):
+            end = start + count
             sightings[node] = dict(zip(names[start:end], rows[start:end], strict=True))
             start = end
         self.sons.sense(tick, sightings)
@@ -437,8 +440,8 @@ class HybridFormation(Approach):
             fy = ((c * u.vel[:, 1] - s * u.vel[:, 0]) * DT).tolist()
             self.sons.own_step = dict(zip(self.unodes, zip(fx, fy, strict=True), strict=True))
         # what each UAV moved since its last frame: its last command, applied this tick
-        self.sons.moved = {self.unodes[a]: (u.vel[a, 0] * DT, u.vel[a, 1] * DT)
-                           for a in range(self.m)}
+        self.sons.moved = {node: (vx * DT, vy * DT)
+                           for node, (vx, vy, _) in zip(self.unodes, u.vel.tolist(), strict=True)}
 
     @property
     def close_pair(self) -> bool:
@@ -456,13 +459,13 @@ class HybridFormation(Approach):
     def _any_close_pair(self, pos: np.ndarray) -> bool:
         """Whether any two robots are closer than the traffic distance.
 
-        Up to SMALL_N robots from the full distance matrix; beyond, the pairs of
+        Up to SMALL_N robots every pair (:func:`~.formation.drive.any_pair_within`);
+        beyond, the pairs of
         :func:`~.formation.drive.close_pairs` swept for in compiled code and the sweep
         stopped at the first (:func:`~.formation.drive.any_close_pair`).
         """
         if self.n <= SMALL_N:
-            d = pos[:, None, :] - pos[None, :, :]
-            return bool(((d * d).sum(axis=2) < self.traffic_d2).sum() > self.n)
+            return any_pair_within(pos, self.traffic_d2)
         return any_close_pair(pos[:, 0], pos[:, 1], math.sqrt(self.traffic_d2))
 
     def _uav(self, a: int, tick: int) -> None:
@@ -517,6 +520,7 @@ class HybridFormation(Approach):
             sweep.postpone(tick)
             return
         self.left_at = tick
+        self.sons.report_assembly = False  # the question is answered for good
 
     def _child_motion(self, a: int, parent: str, inbox) -> None:
         vec = None
@@ -569,7 +573,6 @@ class HybridFormation(Approach):
         if not st.children:
             return
         net = self.sim.network
-        send = net.send
         is_brain = st.parent is None
         direction = self.direction[a]
         snap = self._snapshot(a, tick)
@@ -581,11 +584,17 @@ class HybridFormation(Approach):
         table = self.sons.slots(node)
         robots, px, rel, slot = [], [], [], []
         crossing = []  # robots on their way across the line: not in a lane, no nudges
+        uavs = ([], [], [])  # the UAV children's orders: sent first, in the drives' call
         for c, ch in st.children.items():
             if ch.kind == UAV:
-                self._drive_uav(a, node, c, ch, snap)
+                uto, ukind, upay = uavs
+                uto.append(c)
+                ukind.append("drive")
+                upay.append((self._uav_vector(a, node, c, ch), ch.pose, snap))
                 if reverse:
-                    send(node, c, "reverseMove")
+                    uto.append(c)
+                    ukind.append("reverseMove")
+                    upay.append(None)
                 continue
             sc = seen.get(c)
             if sc is None:
@@ -617,11 +626,13 @@ class HybridFormation(Approach):
                                                                 not shifting)
             for i in crossing:
                 nudges[i] = 0
-            send_drives(net.send_many, node, robots, vecs, nudges)
+            send_drives(net.send_many, node, robots, vecs, nudges, uavs)
             if tick > self.warmup_ticks:
                 children = st.children
                 self.slot_errors.extend(e * mpp for c, e in zip(robots, dists, strict=True)
                                         if children[c].key is not None)
+        elif uavs[0]:
+            net.send_many(node, *uavs)
         self._traffic(a, node, is_brain, direction)
         if shifting and seen:
             net.send_many(node, list(seen), "normal")
@@ -635,18 +646,20 @@ class HybridFormation(Approach):
             memo[:] = [table, (min(xs), max(xs))]
         return memo[1]
 
-    def _drive_uav(self, a: int, node: str, c: str, ch, snap) -> None:
+    def _uav_vector(self, a: int, node: str, c: str, ch) -> tuple[float, float]:
+        """The unit drive of UAV ``a``'s child UAV ``c`` to its slot, in the child's frame
+        ((0, 0) within the deadband or without a slot)."""
         t = self.sons.target_of(node, c)
+        if t is None:
+            return (0.0, 0.0)
         x, y, phi = ch.pose
-        vec = (0.0, 0.0)
-        if t is not None:
-            ex, ey = t[0] - x, t[1] - y
-            d = math.hypot(ex, ey)
-            if d > UAV_DEADBAND_PX * self.mpp_of[a]:
-                ex, ey = ex / d, ey / d
-                cp, sp = math.cos(phi), math.sin(phi)
-                vec = (cp * ex + sp * ey, -sp * ex + cp * ey)
-        self.sim.network.send(node, c, "drive", (vec, ch.pose, snap))
+        ex, ey = t[0] - x, t[1] - y
+        d = math.hypot(ex, ey)
+        if d <= UAV_DEADBAND_PX * self.mpp_of[a]:
+            return (0.0, 0.0)
+        ex, ey = ex / d, ey / d
+        cp, sp = math.cos(phi), math.sin(phi)
+        return (cp * ex + sp * ey, -sp * ex + cp * ey)
 
     def _traffic(self, a: int, node: str, is_brain: bool, direction: int) -> None:
         """avoid/avoid2 (reference 5.3.4), with the child-UAV south bug (10.2 item 10).

@@ -21,8 +21,8 @@ from .slots import as_rows
 
 __all__ = [
     "ADJUST_PX", "ROBOT_DEADBAND_PX", "TRAFFIC_PX_CENTRALIZED", "TRAFFIC_PX_HYBRID",
-    "UAV_DEADBAND_PX", "DriveOrders", "SlotDriver", "any_close_pair", "close_pairs",
-    "send_drives", "sweep_pairs",
+    "UAV_DEADBAND_PX", "DriveOrders", "SlotDriver", "any_close_pair", "any_pair_within",
+    "close_pairs", "send_drives", "sweep_pairs",
 ]
 
 # Drive messages (reference 5.3.4, 5.4)
@@ -36,6 +36,10 @@ TRAFFIC_PX_HYBRID = 24.0
 """Traffic-rule distance in the hybrid's pixels, 8.6 cm (reference 5.3.4)."""
 TRAFFIC_PX_CENTRALIZED = 5.7
 """Traffic-rule distance in the centralized UAV's pixels, 8.5 cm (reference 5.4)."""
+PLAIN_SWEEP_N = 16
+"""Below this many robots the traffic sweep runs as plain Python: the compiled one's
+fixed cost (two arrays in, two out, a dispatch) is larger there (measured at 8 robots:
+about 3 against 6 microseconds)."""
 
 
 # ------------------------------------------------------------------------ parent side
@@ -156,7 +160,8 @@ class SlotDriver:
         and ahead of A along the travel direction ("avoid" to A, "avoid2" to B).
 
         Pairs come in the order of a sort and sweep along body x (A's rank in x, then
-        B's). Up to ``SMALL_N`` robots that sweep runs as it is; beyond, the close pairs
+        B's). Up to ``SMALL_N`` robots that sweep runs as it is (compiled from
+        ``PLAIN_SWEEP_N``); beyond, the close pairs
         come from a grid of traffic-distance cells (:func:`close_pairs`), O(n) for robots
         that cannot overlap, where the sweep costs O(n x robots in a rank).
 
@@ -189,7 +194,8 @@ class SlotDriver:
         xs = [p[0] for p in as_rows(robot_px)]
         ys = [p[1] for p in as_rows(robot_px)]
         child = as_rows(is_child)
-        close = sweep_pairs if n <= SMALL_N else close_pairs
+        close = (_sweep_pairs if n < PLAIN_SWEEP_N else sweep_pairs) if n <= SMALL_N \
+            else close_pairs
         pairs = []
         for i, j in close(xs, ys, self.traffic_px):
             # j has the larger body x: it is ahead of i when travelling along +x
@@ -217,7 +223,8 @@ def _sweep_pairs(xs: list[float], ys: list[float], dist: float) -> list[tuple[in
     return pairs
 
 
-def send_drives(send_many, sender: str, names: list, vecs: list, nudges) -> None:
+def send_drives(send_many, sender: str, names: list, vecs: list, nudges,
+                first: tuple[list, list, list] | None = None) -> None:
     """A parent's drive to each child and its nudge, if any, in one ``send_many`` call.
 
     The messages go in the order one send each would give them: a child's ``drive``, then
@@ -235,6 +242,9 @@ def send_drives(send_many, sender: str, names: list, vecs: list, nudges) -> None
         Each child's drive payload, in the order of ``names``.
     nudges : sequence of int
         Each child's nudge: positive left, negative right, 0 none.
+    first : tuple of three lists, optional
+        Receivers, kinds and payloads of messages that go before the drives, in the same
+        call (a parent's orders to its UAV children). The lists are extended in place.
 
     Examples
     --------
@@ -242,11 +252,18 @@ def send_drives(send_many, sender: str, names: list, vecs: list, nudges) -> None
     >>> send_drives(lambda *a: sent.append(a), "u0", ["r0", "r1"], [(1, 0), (0, 1)], [0, -1])
     >>> sent
     [('u0', ['r0', 'r1', 'r1'], ['drive', 'drive', 'adjust_right'], [(1, 0), (0, 1), None])]
+    >>> sent.clear(); first = (["u1"], ["reverseMove"], [None])
+    >>> send_drives(lambda *a: sent.append(a), "u0", ["r0"], [(1, 0)], [0], first)
+    >>> sent
+    [('u0', ['u1', 'r0'], ['reverseMove', 'drive'], [None, (1, 0)])]
     """
-    if not any(nudges):
-        send_many(sender, names, "drive", vecs)
-        return
-    to, kinds, payloads = [], [], []
+    if first is None or not first[0]:
+        if not any(nudges):
+            send_many(sender, names, "drive", vecs)
+            return
+        to, kinds, payloads = [], [], []
+    else:
+        to, kinds, payloads = first
     for c, vec, nudge in zip(names, vecs, nudges, strict=True):
         to.append(c)
         kinds.append("drive")
@@ -286,6 +303,44 @@ def _sweep_kernel(xs, ys, dist, first_only):
             if first_only:
                 return first[:m], second[:m]
     return first[:m], second[:m]
+
+
+@kernel
+def _any_within(pos, d2):
+    n = pos.shape[0]
+    for i in range(n):
+        xi, yi = pos[i, 0], pos[i, 1]
+        for j in range(i + 1, n):
+            dx, dy = xi - pos[j, 0], yi - pos[j, 1]
+            if dx * dx + dy * dy < d2:
+                return True
+    return False
+
+
+def any_pair_within(pos: np.ndarray, d2: float) -> bool:
+    """Whether any two of the points are closer than ``sqrt(d2)``: every pair, compiled
+    (for a few points, where a sort and sweep does not pay).
+
+    Parameters
+    ----------
+    pos : numpy.ndarray
+        (n, 2) float64 positions, C-contiguous.
+    d2 : float
+        The squared distance; pairs at exactly that squared distance do not count.
+
+    Returns
+    -------
+    bool
+        True when some pair has ``dx**2 + dy**2 < d2``.
+
+    Examples
+    --------
+    >>> any_pair_within(np.array([[0.0, 0.0], [1.0, 0.0]]), 1.5 ** 2)
+    True
+    >>> any_pair_within(np.array([[0.0, 0.0], [1.5, 0.0]]), 1.5 ** 2)
+    False
+    """
+    return bool(_any_within(pos, float(d2)))
 
 
 def any_close_pair(xs: np.ndarray, ys: np.ndarray, dist: float) -> bool:
