@@ -38,7 +38,8 @@ from .tables import n_text
 __all__ = ["BANDS", "DPI", "FORMATS", "KEY_LABELS", "LINESTYLES", "MARKERS", "PALETTES",
            "SHORT_LABELS", "STUDY_COLORS", "TICKS_PER_SECOND", "Style", "alpha_envelope",
            "alpha_over_time", "approach_colors", "approach_styles", "distributions",
-           "effect_plot", "key_label", "new_figure", "pairwise_heatmaps", "save", "short_label"]
+           "effect_plot", "figure_path", "key_label", "new_figure", "pairwise_heatmaps", "save",
+           "short_label"]
 
 DPI = 110
 """Default resolution of raster figures, in dots per inch."""
@@ -219,6 +220,40 @@ def new_figure(width: float, height: float) -> Figure:
     return fig
 
 
+def figure_path(path: str | Path, fmt: str | None = None) -> Path:
+    """The file :func:`save` writes for ``path`` and ``fmt``.
+
+    Parameters
+    ----------
+    path : path
+        Target file; a format suffix is replaced by ``fmt`` when given, any other name
+        gets ``.fmt`` appended.
+    fmt : {"png", "pdf", "svg"}, optional
+        Format; default: the suffix of ``path``, else PNG.
+
+    Returns
+    -------
+    Path
+
+    Raises
+    ------
+    ValueError
+        If ``fmt`` is not one of :data:`FORMATS`.
+
+    Examples
+    --------
+    >>> figure_path("figures/box_alpha").name, figure_path("a.svg", "pdf").name
+    ('box_alpha.png', 'a.pdf')
+    """
+    path = Path(path)
+    suffix = path.suffix.lstrip(".").lower()
+    fmt = (fmt or (suffix if suffix in FORMATS else "png")).lower()
+    if fmt not in FORMATS:
+        raise ValueError(f"figure format must be one of {', '.join(FORMATS)} (got {fmt!r})")
+    return (path.with_suffix(f".{fmt}") if suffix in FORMATS
+            else path.with_name(f"{path.name}.{fmt}"))
+
+
 def save(fig: Figure, path: str | Path, fmt: str | None = None, dpi: int | None = None) -> Path:
     """Write ``fig`` atomically as PNG, PDF or SVG and release it.
 
@@ -244,13 +279,8 @@ def save(fig: Figure, path: str | Path, fmt: str | None = None, dpi: int | None 
     ValueError
         If ``fmt`` is not one of :data:`FORMATS`.
     """
-    path = Path(path)
-    suffix = path.suffix.lstrip(".").lower()
-    fmt = (fmt or (suffix if suffix in FORMATS else "png")).lower()
-    if fmt not in FORMATS:
-        raise ValueError(f"figure format must be one of {', '.join(FORMATS)} (got {fmt!r})")
-    path = (path.with_suffix(f".{fmt}") if suffix in FORMATS
-            else path.with_name(f"{path.name}.{fmt}"))
+    path = figure_path(path, fmt)
+    fmt = path.suffix[1:]
     with _style(), atomic_path(path) as tmp:
         fig.savefig(tmp, format=fmt, dpi=dpi or DPI, bbox_inches="tight",
                     metadata={"Creator": "commsim"} if fmt == "png" else None)

@@ -34,6 +34,7 @@ from commsim.atomic import atomic_dir
 from . import figures
 from .agreement import LEVEL, MIN_N, add_verdicts, headline
 from .document import Contents, Figure, Heading, Text, to_html, to_markdown, write_tables
+from .figure_jobs import FigureJobs
 from .reference import NOT_IN_STUDY, load_reference, side_by_side
 from .results import (
     METRIC_LABELS,
@@ -80,17 +81,21 @@ class ReportOptions:
         The band around the mean of α(t).
     palette : {"study", "colorblind"}
         Colours per approach.
+    workers : int
+        Processes that draw the figures (:class:`~.figure_jobs.FigureJobs`); the files are
+        the same whatever the number.
 
     Raises
     ------
     ValueError
-        If a field is outside its choices, or ``dpi`` outside 20–1200.
+        If a field is outside its choices, ``dpi`` outside 20–1200 or ``workers`` below 1.
     """
 
     fmt: str = "png"
     dpi: int = figures.DPI
     band: str = "minmax"
     palette: str = "study"
+    workers: int = 1
 
     def __post_init__(self):
         if self.fmt not in figures.FORMATS:
@@ -99,6 +104,8 @@ class ReportOptions:
             raise ValueError(f"band must be one of {', '.join(figures.BANDS)}")
         if self.palette not in figures.PALETTES:
             raise ValueError(f"palette must be one of {', '.join(figures.PALETTES)}")
+        if int(self.workers) < 1:
+            raise ValueError("workers must be at least 1")
         if not 20 <= self.dpi <= 1200:
             raise ValueError("dpi must be between 20 and 1200")
 
@@ -465,19 +472,24 @@ def build_blocks(analysis: Analysis, fig_dir: Path, title: str,
         :func:`~commsim.analysis.document.to_html`.
     """
     opts = options or ReportOptions()
+    fig_dir.mkdir(parents=True, exist_ok=True)
+    with FigureJobs(opts.workers) as jobs:
+        blocks = _blocks(analysis, fig_dir, title, opts, jobs)
+        jobs.wait()  # every figure written before anything reads it
+    return blocks
+
+
+def _blocks(analysis: Analysis, fig_dir: Path, title: str, opts: ReportOptions,
+            jobs: FigureJobs) -> list:
     res = analysis.results
     df, ok = res.summaries, res.ok
     stat = res.for_stats
     approaches = [a for a in res.approaches if a in set(ok["approach"])] or res.approaches
     conditions = [c for c in res.conditions if c in set(ok["condition"].astype(str))]
-    fig_dir.mkdir(parents=True, exist_ok=True)
     side = analysis.side
 
-    def figure(fig, name: str, caption: str) -> Figure:
-        path = figures.save(fig, fig_dir / name, fmt=opts.fmt, dpi=opts.dpi)
-        preview = None
-        if opts.fmt == "pdf":
-            preview = figures.save(fig, fig_dir / f"{name}.preview", fmt="png", dpi=opts.dpi)
+    def figure(draw, args: tuple, kwargs: dict, name: str, caption: str) -> Figure:
+        path, preview = jobs.submit(draw, args, kwargs, fig_dir / name, opts.fmt, opts.dpi)
         return Figure(path, f"{fig_dir.name}/{path.name}", caption, preview)
 
     now = _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC")
@@ -499,27 +511,27 @@ def build_blocks(analysis: Analysis, fig_dir: Path, title: str,
                            "the study's published means and 95 % CIs."))
     for key, sub in effect_slices(analysis).items():
         name, label = EFFECT_FIGURES.get(key, (f"effect_{slug(key)}", f"Effect of {key}"))
-        blocks.append(figure(figures.effect_plot(sub, key, approaches, title=label,
-                                                 study=_study_points(side, sub, key),
-                                                 palette=opts.palette), name,
+        blocks.append(figure(figures.effect_plot, (sub, key, approaches),
+                             {"title": label, "study": _study_points(side, sub, key),
+                              "palette": opts.palette}, name,
                              f"{label}: mean of each metric against {key}, other condition "
                              "keys at baseline; error bars are t-based 95 % CIs (T over "
                              "finished trials)."))
     for metric in METRICS:
         if metric in stat.columns and len(stat):
-            blocks.append(figure(figures.distributions(stat, metric, approaches, conditions,
-                                                       study=side, palette=opts.palette),
-                                 f"box_{metric}", f"Distribution of {METRIC_LABELS[metric]} per "
-                                 "approach and condition (box: quartiles; whiskers: 1.5 IQR)"
+            blocks.append(figure(figures.distributions, (stat, metric, approaches, conditions),
+                                 {"study": side, "palette": opts.palette}, f"box_{metric}",
+                                 f"Distribution of {METRIC_LABELS[metric]} per approach and "
+                                 "condition (box: quartiles; whiskers: 1.5 IQR)"
                                  + (" over finished trials" if metric in TIME_METRICS else "")
                                  + "."))
     series = res.alpha_series()
     if series is not None and not series.empty:
         band = {"minmax": "min–max band", "ci": "95 % CI band of the mean",
                 "none": "no band"}[opts.band]
-        blocks.append(figure(figures.alpha_over_time(series, approaches, conditions,
-                                                     band=opts.band, palette=opts.palette),
-                             "alpha_over_time", f"Coverage completeness α(t) per approach: "
+        blocks.append(figure(figures.alpha_over_time, (series, approaches, conditions),
+                             {"band": opts.band, "palette": opts.palette}, "alpha_over_time",
+                             f"Coverage completeness α(t) per approach: "
                              f"mean over trials, {band}; a finished trial keeps its final α."))
 
     if side is not None:
@@ -583,9 +595,9 @@ def build_blocks(analysis: Analysis, fig_dir: Path, title: str,
         blocks.append(pairs_table(analysis.pairs, cond))
         sub = analysis.pairs[analysis.pairs["condition"] == cond]
         if len(sub) and sub["p"].notna().any():
-            blocks.append(figure(figures.pairwise_heatmaps(
-                sub, approaches, title=f"Pairwise tests, condition {cond}"),
-                f"pairwise_{slug(cond)}",
+            blocks.append(figure(
+                figures.pairwise_heatmaps, (sub, approaches),
+                {"title": f"Pairwise tests, condition {cond}"}, f"pairwise_{slug(cond)}",
                 f"Condition {cond}: Holm-adjusted Mann–Whitney p-values (top) and A12 of row "
                 "over column (bottom)."))
         elif len(sub):

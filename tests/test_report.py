@@ -146,6 +146,34 @@ def test_figures_in_the_chosen_format(tmp_path, fmt, magic):
     assert "95 % CI band of the mean" in md
 
 
+@pytest.mark.parametrize("fmt", ["png", "pdf"])
+def test_figures_drawn_by_two_workers_are_the_same_files(tmp_path, fmt):
+    """Figures drawn in worker processes are byte for byte those one process draws, under
+    the same names, and the report's text does not change."""
+    from commsim.analysis.report import ReportOptions
+
+    df, alpha = synthetic(reps=5)
+    outs = [write_report(ResultSet(df, alpha, source="s"), tmp_path / f"w{w}",
+                         options=ReportOptions(fmt=fmt, dpi=40, workers=w))
+            for w in (1, 2)]
+    one, two = ({p.name: p.read_bytes() for p in (o / "figures").iterdir()} for o in outs)
+    assert one.keys() == two.keys() and len(one) >= 8
+    if fmt == "png":  # PDFs carry their creation time
+        assert one == two
+    strip = [re.sub(r"Generated [^.]*\.", "", (o / "report.md").read_text()) for o in outs]
+    assert strip[0] == strip[1]
+
+
+def test_a_figure_that_fails_in_a_worker_fails_the_report(tmp_path):
+    from commsim.analysis.figure_jobs import FigureJobs
+
+    with pytest.raises(ValueError, match="negative dimensions"), FigureJobs(2) as jobs:
+        path, _ = jobs.submit(np.zeros, (-1,), {}, tmp_path / "x")  # raises in the worker
+        assert path.name == "x.png"
+        jobs.wait()
+    assert not (tmp_path / "x.png").exists()
+
+
 def test_figures_touch_no_global_matplotlib_state(tmp_path):
     import matplotlib
 

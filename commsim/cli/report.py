@@ -3,15 +3,20 @@
 from __future__ import annotations
 
 import argparse
+import os
 from pathlib import Path
 
 from commsim.atomic import MARKER, write_json
 from commsim.cli.outputs import check_folder
 from commsim.config.errors import ConfigError
 
-__all__ = ["BANDS", "DPI", "FORMATS", "LEGACY_REPORT", "PALETTES", "add_figure_flags",
-           "add_parser", "check_report_out", "load_results", "main", "report_options",
-           "scenario_defaults"]
+__all__ = ["BANDS", "DPI", "FIGURE_WORKERS", "FORMATS", "LEGACY_REPORT", "PALETTES",
+           "add_figure_flags", "add_parser", "check_report_out", "load_results", "main",
+           "report_options", "scenario_defaults"]
+
+FIGURE_WORKERS = 4
+"""Most processes that draw a report's figures (the command's ``--workers``, else every
+core): there are about fifteen figures."""
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
@@ -91,7 +96,9 @@ def report_options(args):
 
     if not 20 <= args.dpi <= 1200:
         raise ConfigError("--dpi", f"must be between 20 and 1200 (got {args.dpi})")
-    return ReportOptions(fmt=args.format, dpi=args.dpi, band=args.band, palette=args.palette)
+    workers = getattr(args, "workers", None) or os.cpu_count() or 1  # figures in parallel
+    return ReportOptions(fmt=args.format, dpi=args.dpi, band=args.band, palette=args.palette,
+                         workers=min(workers, FIGURE_WORKERS))
 
 
 def scenario_defaults(manifest: dict, keys) -> dict:
