@@ -8,6 +8,8 @@ from __future__ import annotations
 import concurrent.futures as cf
 import multiprocessing
 import os
+import signal
+import time
 import traceback
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any
@@ -18,8 +20,12 @@ from commsim.config.errors import ConfigError
 from commsim.config.scenario import Scenario
 from commsim.experiments.config import import_plugins
 
-__all__ = ["DIED", "dask_client", "execute_trial", "prepare_kernels", "run_dask", "run_pool",
-           "run_serial"]
+__all__ = ["DIED", "GRACE", "dask_client", "execute_trial", "prepare_kernels", "run_dask",
+           "run_pool", "run_serial", "stop_pool"]
+
+GRACE = 2.0
+"""Seconds a pool worker is given to end after SIGTERM when a sweep stops early, before it
+is killed."""
 
 def execute_trial(scenario: dict, plugins: tuple[str, ...] = ()) -> dict[str, Any]:
     """Run one trial (in a worker) and return its compact outcome; never raises.
@@ -181,6 +187,8 @@ def run_pool(jobs, plugins, workers: int, tick: float):
     (Trial, dict) or None
         A finished trial with its outcome (:data:`DIED` as the error of one that killed
         its worker), in completion order; None when nothing finished within a tick.
+        Closed early, or interrupted, it ends the workers and their running trials
+        (:func:`stop_pool`).
     """
     queue = list(jobs)
     prepare_kernels(queue, plugins)
@@ -194,13 +202,63 @@ def run_pool(jobs, plugins, workers: int, tick: float):
             suspects = again[1:]
 
 
+def _leave_interrupts_to_the_parent() -> None:
+    """A pool worker's initializer: ignore SIGINT, end at once on SIGTERM.
+
+    Ctrl-C on a terminal reaches every process of the group; the parent alone decides
+    what happens then (:func:`stop_pool`). A forked worker would also inherit any
+    SIGTERM handler of the parent, and must not run it.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
+def stop_pool(pool: cf.ProcessPoolExecutor, grace: float = GRACE) -> None:
+    """Cancel a pool's queued trials and end its workers, running trials and all.
+
+    Each worker gets SIGTERM, and SIGKILL if it is still there ``grace`` seconds later
+    (or at once on a second Ctrl-C). What they were running is lost; nothing of it was
+    written.
+
+    Parameters
+    ----------
+    pool : concurrent.futures.ProcessPoolExecutor
+        The pool; it is shut down.
+    grace : float
+        Seconds to wait for the workers after SIGTERM; default :data:`GRACE`.
+    """
+    # shutdown() forgets the processes, so take them first (Python 3.14 has
+    # terminate_workers() for this)
+    processes = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for p in processes:
+        p.terminate()
+    deadline = time.monotonic() + grace
+    try:
+        for p in processes:
+            p.join(max(0.0, deadline - time.monotonic()))
+    except KeyboardInterrupt:  # pressed again: do not wait
+        pass
+    finally:
+        for p in processes:
+            if p.is_alive():
+                p.kill()
+                p.join()
+
+
 def _pool_round(jobs, plugins, workers: int, tick: float):
-    """Run ``jobs`` in one pool; return the unfinished ones (in order) if it broke."""
+    """Run ``jobs`` in one pool; return the unfinished ones (in order) if it broke.
+
+    Left early (an interrupt, or the caller closing the generator), it stops the pool's
+    workers (:func:`stop_pool`) instead of letting them finish their trials.
+    """
     pool = cf.ProcessPoolExecutor(max_workers=min(workers, len(jobs)),
-                                  mp_context=_mp_context())
+                                  mp_context=_mp_context(),
+                                  initializer=_leave_interrupts_to_the_parent)
     order = [pool.submit(execute_trial, t.scenario.to_dict(), plugins) for t in jobs]
     futures = dict(zip(order, jobs, strict=True))
     pending, broken = set(order), set()
+    finished = False
     try:
         while pending:
             done, pending = cf.wait(pending, timeout=tick, return_when=cf.FIRST_COMPLETED)
@@ -211,8 +269,12 @@ def _pool_round(jobs, plugins, workers: int, tick: float):
                     broken.add(f)
                 else:
                     yield futures[f], _result_of(f)
+        finished = True
     finally:
-        pool.shutdown(wait=not pending, cancel_futures=True)
+        if finished:
+            pool.shutdown(wait=True)
+        else:
+            stop_pool(pool)
     return [futures[f] for f in order if f in broken]
 
 
@@ -282,8 +344,10 @@ def run_dask(jobs, plugins, client, tick: float):
     Yields
     ------
     (Trial, dict) or None
-        As :func:`run_pool`; trials still pending when the generator is closed are
-        cancelled.
+        As :func:`run_pool`; trials still pending when the generator is closed or
+        interrupted are cancelled. A trial already running on a worker cannot be stopped
+        there: it runs to its end and its result is dropped (closing a ``"local"``
+        cluster ends its workers).
     """
     from distributed import wait
 

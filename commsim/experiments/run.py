@@ -24,9 +24,30 @@ from commsim.experiments.progress import Progress
 from commsim.experiments.provenance import provenance
 from commsim.experiments.store import PartWriter, ResultStore, load_summaries
 
-__all__ = ["require_dask", "run_sweep"]
+__all__ = ["SweepInterrupted", "require_dask", "run_sweep"]
 
 log = logging.getLogger(__name__)
+
+class SweepInterrupted(KeyboardInterrupt):
+    """A sweep stopped by an interrupt: the trials finished before it are stored, the ones
+    running were dropped, and ``resume=True`` runs the rest.
+
+    A :class:`KeyboardInterrupt`, so that code which stops on Ctrl-C stops on it too.
+
+    Parameters
+    ----------
+    written : int
+        Trials of the sweep stored in its results folder (earlier runs' included).
+    total : int
+        Trials of the sweep.
+    folder : Path
+        The results folder.
+    """
+
+    def __init__(self, written: int, total: int, folder: Path):
+        super().__init__(f"{written} of {total} trials written to {folder}")
+        self.written, self.total, self.folder = written, total, folder
+
 
 def _scalar(value: Any) -> Any:
     if isinstance(value, np.generic):
@@ -184,6 +205,11 @@ def run_sweep(config: SweepConfig | str | Path, workers: int | None = None, sche
         results folder of another sweep or config (``out``), an input file changed since
         the folder's trials ran, a folder locked by a running sweep, or a Dask scheduler
         asked for without Dask installed (``scheduler``); nothing is written then.
+    SweepInterrupted
+        On Ctrl-C (a :class:`KeyboardInterrupt` in this process), after the queued
+        trials are cancelled, the pool's workers ended with their running trials, the
+        finished trials stored and the run recorded in the manifest (``interrupted``);
+        ``resume=True`` runs the rest.
 
     Examples
     --------
@@ -227,8 +253,14 @@ def run_sweep(config: SweepConfig | str | Path, workers: int | None = None, sche
                "resumed": bool(resume), "skipped": len(trials) - len(todo),
                "command": manifest["command"], "commsim": manifest["versions"]["commsim"],
                "git": manifest["git"]}
-        counts = _execute(todo, config, store, workers, client, progress, chunk_trials,
-                          flush_seconds)
+        counts = {"ok": 0, "failed": 0}
+        try:
+            _execute(todo, config, store, workers, client, progress, chunk_trials,
+                     flush_seconds, counts)
+        except KeyboardInterrupt as exc:
+            run["interrupted"] = True
+            written = _finish_manifest(store, manifest, run, counts, len(trials))
+            raise SweepInterrupted(written, len(trials), store.root) from exc
         store.consolidate()
         _finish_manifest(store, manifest, run, counts, len(trials))
     finally:
@@ -243,10 +275,11 @@ def _describe(scheduler) -> str | None:
 
 
 def _execute(todo, config, store, workers, client, progress, chunk_trials,
-             flush_seconds) -> dict[str, int]:
-    counts = {"ok": 0, "failed": 0}
+              flush_seconds, counts: dict[str, int]) -> None:
+    """Run ``todo`` on its backend and store the outcomes, counting them into ``counts``
+    (ok, failed) as they are added, so that an interrupted caller knows them too."""
     if not todo:
-        return counts
+        return
     plugins = tuple(config.plugins)
     tick = max(0.05, min(flush_seconds, 1.0))
     jobs = submission_order(todo)
@@ -272,12 +305,14 @@ def _execute(todo, config, store, workers, client, progress, chunk_trials,
                     bar.refresh()
                 writer.maybe_flush()
     finally:
-        writer.flush()  # finished trials survive an interrupt
-        outcomes.close()
-    return counts
+        try:
+            outcomes.close()  # stop the workers first (an interrupt: at once)
+        finally:
+            writer.flush()  # finished trials survive an interrupt
 
 
-def _finish_manifest(store, manifest, run, counts, total) -> None:
+def _finish_manifest(store, manifest, run, counts, total) -> int:
+    """Add ``run`` to the manifest and set its totals; return the trials stored."""
     summ = load_summaries(store.root)
     run.update(finished=_now(), ok=counts["ok"], failed=counts["failed"])
     manifest["runs"].append(run)
@@ -285,3 +320,4 @@ def _finish_manifest(store, manifest, run, counts, total) -> None:
     manifest.update(finished=_now(), ok=ok, failed=int(len(summ) - ok),
                     status="complete" if len(summ) >= total else "incomplete")
     store.write_manifest(manifest)
+    return len(summ)

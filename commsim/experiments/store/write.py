@@ -300,6 +300,11 @@ class PartWriter:
             self.flush()
 
     def flush(self) -> None:
-        """Write the buffered trials now."""
-        buf, self._buf = self._buf, []
-        self.store.write_part(buf)
+        """Write the buffered trials now.
+
+        They stay buffered until the part is written, so that the flush after an
+        interrupted one (Ctrl-C during the write) still stores them; a part written twice
+        is read once.
+        """
+        self.store.write_part(self._buf)
+        self._buf = []
