@@ -10,13 +10,17 @@ option, key or approach name gets the nearest valid name.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import difflib
 import errno
 import importlib
 import io
 import os
 import re
+import shlex
+import signal
 import sys
+import threading
 import warnings
 
 from commsim.cli import notes
@@ -193,8 +197,10 @@ def main(argv: list[str] | None = None) -> int:
     int
         0 on success, 2 for invalid input, 1 when the machine failed (disk full, out of
         memory, an output that could not be written, stdout closed by its reader), 130
-        when interrupted. A command's own status passes through (``commsim sweep``
-        returns 1 when trials failed). Errors are printed as one line, never raised.
+        when interrupted (Ctrl-C), 143 when terminated (SIGTERM, handled as Ctrl-C). A
+        command's own status passes through (``commsim sweep`` returns 1 when trials
+        failed). Errors are printed as one line, never raised; an interrupted sweep says
+        how many trials it wrote and the command that resumes it.
 
     Examples
     --------
@@ -211,10 +217,48 @@ def main(argv: list[str] | None = None) -> int:
     with warnings.catch_warnings():
         warnings.simplefilter("default", ConfigWarning)
         warnings.showwarning = notes.show
-        return _run(parser, argv)
+        with _sigterm_interrupts() as received:
+            return _run(parser, argv, received)
 
 
-def _run(parser: argparse.ArgumentParser, argv: list[str] | None) -> int:
+@contextlib.contextmanager
+def _sigterm_interrupts():
+    """While a command runs, SIGTERM (``kill``, a batch system's stop) interrupts it as
+    Ctrl-C does, so that a sweep stops its workers and keeps its finished trials; yields
+    the list of the signals received (empty for a plain Ctrl-C)."""
+    received: list[int] = []
+    if threading.current_thread() is not threading.main_thread():
+        yield received  # only the main thread may set handlers
+        return
+
+    def interrupt(signum, frame):
+        received.append(signum)
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, interrupt)
+    try:
+        yield received
+    finally:
+        signal.signal(signal.SIGTERM, previous if previous is not None else signal.SIG_DFL)
+
+
+def _interrupted(exc: KeyboardInterrupt, argv: list[str] | None, received: list[int]) -> int:
+    """One line for an interrupt; the status is 128 + the signal (130 for Ctrl-C)."""
+    from commsim.experiments.run import SweepInterrupted
+
+    signum = received[-1] if received else signal.SIGINT
+    if isinstance(exc, SweepInterrupted):
+        given = sys.argv[1:] if argv is None else list(argv)
+        again = shlex.join(["commsim", *given, *([] if "--resume" in given else ["--resume"])])
+        print(f"commsim: interrupted: {exc.written} of {exc.total} trials written to "
+              f"{exc.folder}; resume with: {again}", file=sys.stderr)
+    else:
+        print("commsim: interrupted", file=sys.stderr)
+    return 128 + int(signum)
+
+
+def _run(parser: argparse.ArgumentParser, argv: list[str] | None,
+         received: list[int]) -> int:
     try:
         args = _parse(parser, argv)
         if args.command in SIMULATING:
@@ -229,9 +273,8 @@ def _run(parser: argparse.ArgumentParser, argv: list[str] | None) -> int:
         return _fail(f"{exc.message} (see '{exc.prog} --help')", 2)
     except ConfigError as exc:
         return _fail(str(exc).replace("\n", " "), 2)
-    except KeyboardInterrupt:
-        print("commsim: interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:
+        return _interrupted(exc, argv, received)
     except BrokenPipeError:
         return _reader_gone()
     except MemoryError:

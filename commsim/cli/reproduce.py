@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import sys
 import time
 from pathlib import Path
 
@@ -154,8 +153,9 @@ def main(args) -> int:
         Naming the flag (``--trials``, ``--workers``, ``--dpi``, ``--scheduler``,
         ``--out``, ``--out/report``) or the design's bad key; all checked before any trial
         runs.
-    KeyboardInterrupt
-        Re-raised after printing how to resume; finished trials are kept.
+    SweepInterrupted
+        On Ctrl-C or SIGTERM; finished trials are kept (:func:`commsim.cli.main.main`
+        prints how to resume).
     """
     from commsim.analysis.report import (
         analyse,
@@ -194,14 +194,9 @@ def main(args) -> int:
           f"× {args.trials} trials = {len(trials)} trials → {args.out}"
           + ("" if args.trials >= 50 else "  (the study used 50 trials; --trials 50)"))
     start = time.perf_counter()
-    try:
-        out = run_sweep(config, workers=args.workers, scheduler=args.scheduler,
-                        resume=args.resume, progress=progress_enabled(args), out=args.out)
-    except KeyboardInterrupt:
-        design = f" --design {args.design}" if args.design else ""
-        print(f"\nfinished trials are kept in {args.out}; continue with: commsim reproduce"
-              f"{design} --trials {args.trials} --out {args.out} --resume", file=sys.stderr)
-        raise
+    # interrupted, it raises SweepInterrupted: commsim.cli.main says how to resume
+    out = run_sweep(config, workers=args.workers, scheduler=args.scheduler,
+                    resume=args.resume, progress=progress_enabled(args), out=args.out)
     elapsed = time.perf_counter() - start
     results = load_results(out)
     analysis = analyse(results, compare=True)
