@@ -9,6 +9,7 @@ import concurrent.futures as cf
 import multiprocessing
 import os
 import signal
+import sys
 import time
 import traceback
 from concurrent.futures.process import BrokenProcessPool
@@ -202,15 +203,28 @@ def run_pool(jobs, plugins, workers: int, tick: float):
             suspects = again[1:]
 
 
-def _leave_interrupts_to_the_parent() -> None:
-    """A pool worker's initializer: ignore SIGINT, end at once on SIGTERM.
+def _leave_interrupts_to_the_parent(parent: int) -> None:
+    """A pool worker's initializer: ignore SIGINT, end at once on SIGTERM, and (on Linux)
+    die with the parent.
 
     Ctrl-C on a terminal reaches every process of the group; the parent alone decides
     what happens then (:func:`stop_pool`). A forked worker would also inherit any
-    SIGTERM handler of the parent, and must not run it.
+    SIGTERM handler of the parent, and must not run it. A parent killed outright
+    (``kill -9``) cannot stop its workers, so the kernel is asked to kill them then
+    (``PR_SET_PDEATHSIG``); without it they would wait for work forever.
     """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        import ctypes
+
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):  # no prctl here: the workers are left to linger
+        return
+    if os.getppid() != parent:  # the parent died before the request
+        os._exit(1)
 
 
 def stop_pool(pool: cf.ProcessPoolExecutor, grace: float = GRACE) -> None:
@@ -254,7 +268,8 @@ def _pool_round(jobs, plugins, workers: int, tick: float):
     """
     pool = cf.ProcessPoolExecutor(max_workers=min(workers, len(jobs)),
                                   mp_context=_mp_context(),
-                                  initializer=_leave_interrupts_to_the_parent)
+                                  initializer=_leave_interrupts_to_the_parent,
+                                  initargs=(os.getpid(),))
     order = [pool.submit(execute_trial, t.scenario.to_dict(), plugins) for t in jobs]
     futures = dict(zip(order, jobs, strict=True))
     pending, broken = set(order), set()
