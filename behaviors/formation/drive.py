@@ -21,8 +21,8 @@ from .slots import as_rows
 
 __all__ = [
     "ADJUST_PX", "ROBOT_DEADBAND_PX", "TRAFFIC_PX_CENTRALIZED", "TRAFFIC_PX_HYBRID",
-    "UAV_DEADBAND_PX", "DriveOrders", "SlotDriver", "any_close_pair", "close_pairs",
-    "send_drives", "sweep_pairs",
+    "UAV_DEADBAND_PX", "DriveOrders", "SlotDriver", "any_close_pair", "any_pair_within",
+    "close_pairs", "send_drives", "sweep_pairs",
 ]
 
 # Drive messages (reference 5.3.4, 5.4)
@@ -36,6 +36,10 @@ TRAFFIC_PX_HYBRID = 24.0
 """Traffic-rule distance in the hybrid's pixels, 8.6 cm (reference 5.3.4)."""
 TRAFFIC_PX_CENTRALIZED = 5.7
 """Traffic-rule distance in the centralized UAV's pixels, 8.5 cm (reference 5.4)."""
+PLAIN_SWEEP_N = 16
+"""Below this many robots the traffic sweep runs as plain Python: the compiled one's
+fixed cost (two arrays in, two out, a dispatch) is larger there (measured at 8 robots:
+about 3 against 6 microseconds)."""
 
 
 # ------------------------------------------------------------------------ parent side
@@ -156,7 +160,8 @@ class SlotDriver:
         and ahead of A along the travel direction ("avoid" to A, "avoid2" to B).
 
         Pairs come in the order of a sort and sweep along body x (A's rank in x, then
-        B's). Up to ``SMALL_N`` robots that sweep runs as it is; beyond, the close pairs
+        B's). Up to ``SMALL_N`` robots that sweep runs as it is (compiled from
+        ``PLAIN_SWEEP_N``); beyond, the close pairs
         come from a grid of traffic-distance cells (:func:`close_pairs`), O(n) for robots
         that cannot overlap, where the sweep costs O(n x robots in a rank).
 
@@ -189,7 +194,8 @@ class SlotDriver:
         xs = [p[0] for p in as_rows(robot_px)]
         ys = [p[1] for p in as_rows(robot_px)]
         child = as_rows(is_child)
-        close = sweep_pairs if n <= SMALL_N else close_pairs
+        close = (_sweep_pairs if n < PLAIN_SWEEP_N else sweep_pairs) if n <= SMALL_N \
+            else close_pairs
         pairs = []
         for i, j in close(xs, ys, self.traffic_px):
             # j has the larger body x: it is ahead of i when travelling along +x
@@ -297,6 +303,44 @@ def _sweep_kernel(xs, ys, dist, first_only):
             if first_only:
                 return first[:m], second[:m]
     return first[:m], second[:m]
+
+
+@kernel
+def _any_within(pos, d2):
+    n = pos.shape[0]
+    for i in range(n):
+        xi, yi = pos[i, 0], pos[i, 1]
+        for j in range(i + 1, n):
+            dx, dy = xi - pos[j, 0], yi - pos[j, 1]
+            if dx * dx + dy * dy < d2:
+                return True
+    return False
+
+
+def any_pair_within(pos: np.ndarray, d2: float) -> bool:
+    """Whether any two of the points are closer than ``sqrt(d2)``: every pair, compiled
+    (for a few points, where a sort and sweep does not pay).
+
+    Parameters
+    ----------
+    pos : numpy.ndarray
+        (n, 2) float64 positions, C-contiguous.
+    d2 : float
+        The squared distance; pairs at exactly that squared distance do not count.
+
+    Returns
+    -------
+    bool
+        True when some pair has ``dx**2 + dy**2 < d2``.
+
+    Examples
+    --------
+    >>> any_pair_within(np.array([[0.0, 0.0], [1.0, 0.0]]), 1.5 ** 2)
+    True
+    >>> any_pair_within(np.array([[0.0, 0.0], [1.5, 0.0]]), 1.5 ** 2)
+    False
+    """
+    return bool(_any_within(pos, float(d2)))
 
 
 def any_close_pair(xs: np.ndarray, ys: np.ndarray, dist: float) -> bool:
