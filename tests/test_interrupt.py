@@ -120,8 +120,11 @@ def test_an_interrupted_pool_sweep_stops_its_workers_and_resumes(tmp_path, how):
     assert status == {"SIGTERM": 143, "SIGKILL": -9}.get(how, 130), err
     assert "Traceback" not in err, err
     found = MESSAGE.search(err)
-    if how != "SIGKILL":  # a killed sweep says nothing
-        assert found and len(err.strip().splitlines()) == 1, err
+    said = [line for line in err.splitlines() if "interrupted" in line]
+    if how != "SIGKILL":  # one line (a fresh kernel cache adds the compiling note before it)
+        assert found and said == [found.group(0)], err
+    else:  # a killed sweep says nothing
+        assert said == [], err
     for pid in workers:  # ended (and reaped), even when the parent was killed outright
         end = time.monotonic() + 5
         while alive(pid) and time.monotonic() < end:
