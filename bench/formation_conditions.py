@@ -60,7 +60,8 @@ def main() -> None:
     ap.add_argument("--first-seed", type=int, default=0)
     ap.add_argument("--set", action="append", default=[], metavar="OPTION=VALUE",
                     help="an approach option (JSON value), e.g. nudge_interrupts_turn=true")
-    ap.add_argument("--out", default="formation_conditions.jsonl")
+    ap.add_argument("--out", default="results/formation_conditions.jsonl",
+                    help="one JSON line per trial (its folder is made; results/ is ignored)")
     args = ap.parse_args()
     options = {}
     for item in args.set:
@@ -71,6 +72,7 @@ def main() -> None:
             options[key] = value
     tag = json.dumps(options, sort_keys=True)
     out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
     rows = done(out)
     seeds = range(args.first_seed, args.first_seed + args.seeds)
     for approach in args.approach:
