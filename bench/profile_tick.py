@@ -145,7 +145,21 @@ def wrap_stages(sim: Simulation, timers: Timers) -> None:
             setattr(obj, attr, timers.wrap(label, getattr(obj, attr)))
     for attr, value in list(vars(app).items()):  # camera objects held by the approach
         if callable(value) and type(value).__module__ == "commsim.physics.camera":
-            setattr(app, attr, timers.wrap("camera", value))
+            setattr(app, attr, _Timed(value, timers.wrap("camera", value)))
+
+
+class _Timed:
+    """A camera object whose calls are timed; its other attributes (``sightings``, the
+    buffers) are the object's own."""
+
+    def __init__(self, obj, timed):
+        self._obj, self._timed = obj, timed
+
+    def __call__(self, *args, **kwargs):
+        return self._timed(*args, **kwargs)
+
+    def __getattr__(self, name):
+        return getattr(self._obj, name)
 
 
 def scenario(args, seed: int) -> Scenario:
