@@ -241,9 +241,8 @@ class SoNS(LinksMixin, ElectionMixin, PoseMixin, SlotsMixin, RebalanceMixin):
         """reportForDuty payload: sightings, unfilled robot slots of the sub-tree (own
         first), spare robots, how many of those slots are its own, and whether its whole
         sub-tree is assembled (:meth:`~.slots.SlotsMixin.assembled`)."""
-        need, own = self._need(u, with_own=True)
-        return (self.seen[u], need, self._spare(u), own,
-                self.report_assembly and self.assembled(u))
+        need, own, spare = self._report_counts(u)
+        return self.seen[u], need, spare, own, self.report_assembly and self.assembled(u)
 
     def _drop_child(self, st: UavNode, c: str) -> None:
         ch = st.children.pop(c, None)

@@ -67,19 +67,37 @@ class RebalanceMixin:
         them when ``u`` sees far, else the child's own unfilled slots (0: relay)."""
         return len(ch.need) if self.sees_far(u) else min(ch.own, len(ch.need))
 
-    def _need(self, u: str, with_own: bool = False):
-        """The points of :meth:`_needs`; with ``with_own``, also how many are ``u``'s own
-        unfilled slots (they come first)."""
-        needs = self._needs(u)
-        need = [p for p, _ in needs]
-        if not with_own:
-            return need
+    def _need(self, u: str) -> list[tuple[float, float]]:
+        """The points of :meth:`_needs`."""
+        return [p for p, _ in self._needs(u)]
+
+    def _report_counts(self, u: str) -> tuple[list, int, int]:
+        """``(need, own, spare)`` of a reportForDuty, in one pass over the children and one
+        over the slots: the points of :meth:`_needs`, how many of them are ``u``'s own
+        unfilled slots (they come first), and :meth:`_spare`."""
         st = self.uav[u]
-        own_free = sum(1 for k, (kd, _) in self.slots(u).items()
-                       if kd == ROBOT and k not in st.holder)
-        spare = sum(1 for ch in st.children.values()
-                    if ch.kind == ROBOT and ch.key is None and ch.handoff is None)
-        return need, max(own_free - spare, 0)
+        spare = uav_spare = 0
+        flight: dict[str, int] = {}
+        needy = []
+        for v, ch in st.children.items():
+            if ch.kind == ROBOT:
+                if ch.key is None:
+                    if ch.handoff is None:
+                        spare += 1
+                    else:
+                        flight[ch.handoff] = flight.get(ch.handoff, 0) + 1
+            else:
+                uav_spare += ch.spare
+                if ch.need:
+                    needy.append((v, ch))
+        holder = st.holder
+        free = [t for k, (kd, t) in self.slots(u).items() if kd == ROBOT and k not in holder]
+        own = max(len(free) - spare, 0)
+        for v, ch in needy:
+            served = flight.get(v, 0)  # the first needs are those on their way
+            free.extend(self._in_frame(ch, p) for i, p in enumerate(ch.need) if i >= served)
+        need = free[spare:] if spare < len(free) else []
+        return need, own, spare + uav_spare
 
     def _spare(self, u: str) -> int:
         """Spare robots of ``u``'s sub-tree: its own (no slot, no hand-off), and those its
