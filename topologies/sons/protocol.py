@@ -241,8 +241,9 @@ class SoNS(LinksMixin, ElectionMixin, PoseMixin, SlotsMixin, RebalanceMixin):
         """reportForDuty payload: sightings, unfilled robot slots of the sub-tree (own
         first), spare robots, how many of those slots are its own, and whether its whole
         sub-tree is assembled (:meth:`~.slots.SlotsMixin.assembled`)."""
-        need, own, spare = self._report_counts(u)
-        return self.seen[u], need, spare, own, self.report_assembly and self.assembled(u)
+        needs, own, spare = self._report_counts(u)
+        return (self.seen[u], [p for p, _ in needs], spare, own,
+                self.report_assembly and self.assembled(u))
 
     def _drop_child(self, st: UavNode, c: str) -> None:
         ch = st.children.pop(c, None)

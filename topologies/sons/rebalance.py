@@ -44,23 +44,7 @@ class RebalanceMixin:
         whether it can be driven to directly: its own unfilled slots, then those its child
         UAVs report and no hand-off serves yet (direct when it is the child's own slot),
         less its spare robots."""
-        st = self.uav[u]
-        spare = 0
-        flight: dict[str, int] = {}
-        for ch in st.children.values():
-            if ch.kind == ROBOT and ch.key is None:
-                if ch.handoff is None:
-                    spare += 1
-                else:
-                    flight[ch.handoff] = flight.get(ch.handoff, 0) + 1
-        free = [(t, True) for k, (kd, t) in self.slots(u).items()
-                if kd == ROBOT and k not in st.holder]
-        for v, ch in st.children.items():
-            if ch.kind == UAV and ch.need:
-                served = flight.get(v, 0)  # the first needs are those on their way
-                free.extend((self._in_frame(ch, p), i < ch.own)
-                            for i, p in enumerate(ch.need) if i >= served)
-        return free[spare:] if spare < len(free) else []
+        return self._report_counts(u)[0]
 
     def _direct(self, u: str, ch) -> int:
         """How many of child UAV ``ch``'s needs ``u`` drives spares to directly: all of
@@ -72,9 +56,9 @@ class RebalanceMixin:
         return [p for p, _ in self._needs(u)]
 
     def _report_counts(self, u: str) -> tuple[list, int, int]:
-        """``(need, own, spare)`` of a reportForDuty, in one pass over the children and one
-        over the slots: the points of :meth:`_needs`, how many of them are ``u``'s own
-        unfilled slots (they come first), and :meth:`_spare`."""
+        """``(needs, own, spare)`` in one pass over the children and one over the slots:
+        :meth:`_needs`, how many of them are ``u``'s own unfilled slots (they come first),
+        and :meth:`_spare`."""
         st = self.uav[u]
         spare = uav_spare = 0
         flight: dict[str, int] = {}
@@ -91,13 +75,15 @@ class RebalanceMixin:
                 if ch.need:
                     needy.append((v, ch))
         holder = st.holder
-        free = [t for k, (kd, t) in self.slots(u).items() if kd == ROBOT and k not in holder]
+        free = [(t, True) for k, (kd, t) in self.slots(u).items()
+                if kd == ROBOT and k not in holder]
         own = max(len(free) - spare, 0)
         for v, ch in needy:
             served = flight.get(v, 0)  # the first needs are those on their way
-            free.extend(self._in_frame(ch, p) for i, p in enumerate(ch.need) if i >= served)
-        need = free[spare:] if spare < len(free) else []
-        return need, own, spare + uav_spare
+            free.extend((self._in_frame(ch, p), i < ch.own)
+                        for i, p in enumerate(ch.need) if i >= served)
+        needs = free[spare:] if spare < len(free) else []
+        return needs, own, spare + uav_spare
 
     def _spare(self, u: str) -> int:
         """Spare robots of ``u``'s sub-tree: its own (no slot, no hand-off), and those its
