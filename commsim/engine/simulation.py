@@ -98,7 +98,7 @@ class Simulation:
                                locate_all=self.all_node_geometry)
         self.tick = 0
         self._position_rows: dict | None = None  # node id -> (position array, row)
-        self._range_groups: list | None = None  # all_node_geometry's ids and ranges
+        self._range_groups: tuple | None = None  # all_node_geometry's ids and ranges
         self.finished = False
         """Whether the approach's termination rule ended the trial (False: cut at
         ``max_ticks``, a censored trial)."""
@@ -122,6 +122,7 @@ class Simulation:
         self.topology = installation.topology
         if self.topology is not None:
             self.network.link = self.topology.has_link
+            self.network.link_all = getattr(self.topology, "links_all", None)
         self.radio_ranges.update(installation.radio_ranges)
         self._range_groups = None
 
@@ -177,17 +178,14 @@ class Simulation:
         dict
             Node id -> ``(x, y, range)`` (m), robots first, then UAVs.
         """
-        groups = self._range_groups
-        if groups is None:  # (ids, position array, ranges) per kind of body, until install
+        fixed = self._range_groups
+        if fixed is None:  # the ids and their ranges, robots first, until the next install
             w, ranges, default = self.world, self.radio_ranges, self.default_range
-            groups = self._range_groups = [
-                (list(ids), arr, [ranges.get(node, default) for node in ids])
-                for ids, arr in ((w.robots.ids, w.robots.pos), (w.uavs.ids, w.uavs.pos))]
-        out = {}
-        for ids, arr, ranges in groups:
-            out.update(zip(ids, [(x, y, r) for (x, y), r in zip(arr.tolist(), ranges,
-                                                                 strict=True)], strict=True))
-        return out
+            ids = [*w.robots.ids, *w.uavs.ids]
+            fixed = self._range_groups = (ids, [ranges.get(node, default) for node in ids])
+        ids, ranges = fixed
+        rows = self.world.robots.pos.tolist() + self.world.uavs.pos.tolist()
+        return {node: (x, y, r) for node, (x, y), r in zip(ids, rows, ranges, strict=True)}
 
     def node_position(self, node: str) -> tuple[float, float]:
         """Current planar position of a network node (``r<k>`` robot, ``u<k>`` UAV).
