@@ -42,3 +42,60 @@ def test_graph_accepts_functions_as_well_as_mappings():
     g = star.graph(lambda n: (1.0, 2.0), lambda n: n == "r0")
     assert g.nodes["r1"]["pos"] == (1.0, 2.0) and g.nodes["r0"]["failed"]
     assert sorted(g.edges()) == [("u0", "r0"), ("u0", "r1")]
+
+
+def _links_all_checked(topology, rng, nodes):
+    """Wrap ``topology.links_all`` so that each True it gives is checked against
+    ``has_link`` for every receiver, and once more with two random receivers added;
+    return the counts [calls, trues, falses with the two added]."""
+    seen = [0, 0, 0]
+    inner = topology.links_all
+
+    def checked(a, receivers):
+        ok = inner(a, receivers)
+        seen[0] += 1
+        if ok:
+            seen[1] += 1
+            bad = [r for r in receivers if not topology.has_link(a, r)]
+            assert not bad, f"links_all({a}) said True, {bad} unlinked"
+        # and with two random nodes added
+        extra = list(receivers) + [str(n) for n in rng.choice(nodes, 2)]
+        if inner(a, extra):
+            assert all(topology.has_link(a, r) for r in extra)
+        else:
+            seen[2] += 1
+        return ok
+    topology.links_all = checked
+    return seen
+
+
+@pytest.mark.parametrize("approach, faults", [
+    ("hybrid_formation", {"ground": 3}),
+    ("hybrid_formation", {"uav": [{"step": 300, "role": "brain"}]}),
+    ("centralized_formation", {"ground": 3}), ("predetermined", {})])
+def test_links_all_is_true_only_when_every_receiver_is_linked(approach, faults):
+    from commsim import Scenario
+    from commsim.engine.simulation import Simulation
+
+    sim = Simulation(Scenario(approach=approach, seed=3, max_ticks=1600, faults=faults))
+    rng = np.random.default_rng(1)
+    nodes = [*sim.world.robots.ids, *sim.world.uavs.ids]
+    seen = _links_all_checked(sim.topology, rng, nodes)
+    sim.network.link_all = sim.topology.links_all
+    sim.run()
+    calls, trues, refused = seen
+    assert trues > 1000 and refused > 100, seen
+
+
+def test_a_trial_is_the_same_with_and_without_links_all():
+    from commsim import Scenario
+    from commsim.engine.simulation import Simulation
+
+    def summary(batch: bool):
+        sim = Simulation(Scenario(approach="hybrid_formation", seed=4, max_ticks=1500,
+                                  faults={"ground": 2}))
+        if not batch:
+            sim.network.link_all = None
+        s = sim.run().summary
+        return {k: v for k, v in s.items() if "wall" not in k}
+    assert summary(True) == summary(False)

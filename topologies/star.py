@@ -47,6 +47,35 @@ class Star:
             return False
         return (a == self.hub and b in self.members) or (b == self.hub and a in self.members)
 
+    def links_all(self, a: str, receivers: list[str]) -> bool:
+        """Whether :meth:`has_link` holds from ``a`` to every one of ``receivers``: the
+        live hub sending to live children (asked once per
+        :meth:`~commsim.network.Network.send_many`; False means "ask per message").
+
+        Parameters
+        ----------
+        a : str
+            The sender's id.
+        receivers : list of str
+            The receivers' ids.
+
+        Returns
+        -------
+        bool
+
+        Examples
+        --------
+        >>> s = Star("u0", ["r0", "r1"])
+        >>> s.links_all("u0", ["r0", "r1", "r0"]), s.links_all("u0", ["r0", "u1"])
+        (True, False)
+        >>> s.fail("r1"); s.links_all("u0", ["r0", "r1"])
+        False
+        """
+        dead = self.dead
+        if a != self.hub or (dead and (a in dead or any(map(dead.__contains__, receivers)))):
+            return False
+        return all(map(self.members.__contains__, receivers))
+
     def fail(self, node: str) -> None:
         """A failed node leaves the star.
 

@@ -8,6 +8,11 @@ answers three questions:
 * ``fail(node)``: the node has failed; it has no links from now on;
 * ``graph(positions, failed)``: the communication graph now, as networkx.
 
+A topology may also offer ``links_all(a, receivers)``: True only if ``has_link(a, r)``
+holds for every receiver (False means "ask per message"). The network then asks it once
+per :meth:`~commsim.network.network.Network.send_many` instead of ``has_link`` per
+message; the star and the SoNS do (a hub or a UAV talking to its children).
+
 Node ids are ``r<k>`` for ground robot k and ``u<k>`` for UAV k. In the graph, nodes
 carry ``role`` (brain, inner, hub, beacon, robot), ``failed`` and, when positions are
 given, ``pos`` (x, y); edges carry ``kind`` (star, tree, uav, beacon).

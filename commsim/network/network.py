@@ -117,6 +117,12 @@ class Network:
         tick at the first range check (then no other lookup is needed that tick: a tick's
         cost does not grow with the number of calls that send). Takes precedence over
         ``locate_many``; nodes it leaves out are looked up one by one.
+    link_all : callable, optional
+        ``link_all(sender, receivers) -> bool``: True only if ``link(sender, r)`` holds for
+        every ``r`` of ``receivers``. :meth:`send_many` asks it once per call and skips the
+        per-message ``link`` when it says True; False (it may be cautious) means asking
+        ``link`` for each message. The engine sets the attribute from a topology's
+        ``links_all``.
 
     Examples
     --------
@@ -138,11 +144,13 @@ class Network:
                  link: Callable[[str, str], bool] | None = None,
                  locate_many: Callable[[list[str]], dict[str, tuple[float, float, float]]]
                  | None = None,
-                 locate_all: Callable[[], dict[str, tuple[float, float, float]]] | None = None):
+                 locate_all: Callable[[], dict[str, tuple[float, float, float]]] | None = None,
+                 link_all: Callable[[str, list[str]], bool] | None = None):
         self.rng = rng
         self.position = position
         self.radio_range = radio_range
         self.link = link or _always
+        self.link_all = link_all
         self.locate_many = locate_many
         self.locate_all = locate_all
         self.tick = 0
@@ -360,6 +368,7 @@ class Network:
         due = tick + self._fixed_latency
         bucket = None
         accepted = 0
+        linked = self.link_all is not None and self.link_all(sender, receivers)
         if plain and not dead and not dark and (not range_check or sender in geo):
             # the common case in a short loop: no dead node, no blackout, positions known
             if range_check:
@@ -367,7 +376,7 @@ class Network:
                 r2 = r * r
             out, where, message = [], geo.get, Message
             for receiver, kind, payload in zip(receivers, kinds, payloads, strict=True):
-                if not link(sender, receiver):
+                if not linked and not link(sender, receiver):
                     self._refuse(sender, kind, "no_link", receiver)
                     continue
                 if range_check:
@@ -387,7 +396,7 @@ class Network:
             if dark and self.is_blacked_out(sender, receiver):
                 self._refuse(sender, kind, "blackout", receiver)
                 continue
-            if not link(sender, receiver):
+            if not linked and not link(sender, receiver):
                 self._refuse(sender, kind, "no_link", receiver)
                 continue
             if range_check:

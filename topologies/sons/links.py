@@ -48,6 +48,37 @@ class LinksMixin:
             return False
         return a in self.seen[b] or self.robot[a].parent == b or a in self.uav[b].children
 
+    def links_all(self, a: str, receivers: list[str]) -> bool:
+        """Whether :meth:`has_link` holds from ``a`` to every one of ``receivers``, by
+        the quick test of a UAV talking to its children and the robots it sees.
+
+        The network asks this once per :meth:`~commsim.network.Network.send_many` instead
+        of :meth:`has_link` per message. False is cautious: it means "ask per message"
+        (a robot sending, or a receiver that is neither a child nor a robot in view).
+
+        Parameters
+        ----------
+        a : str
+            The sender's id.
+        receivers : list of str
+            The receivers' ids.
+
+        Returns
+        -------
+        bool
+            True only if every receiver is linked to ``a``.
+        """
+        if a[0] != "u":
+            return False
+        dead = self.dead
+        if dead and (a in dead or any(map(dead.__contains__, receivers))):
+            return False
+        kids = self.uav[a].children
+        if all(map(kids.__contains__, receivers)):
+            return True
+        seen = self.seen[a]
+        return all(r in kids or (r[0] == "r" and r in seen) for r in receivers)
+
     def _tree_edge(self, a: str, b: str) -> bool:
         ua, ub = self.uav[a], self.uav[b]
         return ua.parent == b or ub.parent == a or b in ua.children or a in ub.children
