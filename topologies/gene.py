@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 __all__ = ["BRAIN_COLUMNS", "CELL_PITCH", "CHILD_COLUMNS", "ROBOT", "UAV", "Branch", "Cell",
            "cells", "uav_count"]
@@ -45,6 +46,12 @@ class Branch:
     kind: str
     offset: tuple[float, float] = (0.0, 0.0)
     children: tuple[Branch, ...] = ()
+
+    @cached_property
+    def n_uav_branches(self) -> int:
+        """Number of UAV branches directly below this one (computed once: a branch is
+        immutable)."""
+        return sum(1 for c in self.children if c.kind == UAV)
 
     def count(self, kind: str) -> int:
         """Number of nodes of ``kind`` in this sub-tree (itself included).

@@ -254,6 +254,4 @@ class ElectionMixin:
 
     def _free_uav_branches(self, u: str) -> int:
         st = self.uav[u]
-        n_branches = sum(1 for c in st.gene.children if c.kind == UAV)
-        n_kids = sum(1 for ch in st.children.values() if ch.kind == UAV)
-        return n_branches - n_kids
+        return st.gene.n_uav_branches - [ch.kind for ch in st.children.values()].count(UAV)

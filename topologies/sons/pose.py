@@ -42,7 +42,7 @@ class PoseMixin:
         if not common:
             return None
         if self.pose_from == "first":
-            common = [min(common, key=lambda r: int(r[1:]))]
+            common = [min(common, key=self.robot_number.__getitem__)]
         sc = ss = 0.0
         for r in common:
             d = mine[r][2] - sightings[r][2]

@@ -85,6 +85,8 @@ class SoNS(LinksMixin, ElectionMixin, PoseMixin, SlotsMixin, RebalanceMixin):
                  join_radius: float | None = None):
         self.net = network
         self.pose_from = pose_from
+        self.robot_number = {r: int(r[1:]) for r in robots}
+        """Robot id -> its number (``"r12"`` -> 12), the order of ``pose_from="first"``."""
         self.pose_alignment = pose_alignment
         self.moved: dict[str, tuple[float, float]] = {}
         """UAV -> its body-frame displacement over the last tick (set by the controller)."""

@@ -30,6 +30,9 @@ ASSEMBLED_REACH = 0.125
 (m): inside its own cell (new, derived)."""
 
 
+_SWAP_CONTACT2 = SWAP_CONTACT * SWAP_CONTACT
+
+
 def _d2(a, b) -> float:
     return (a[0] - b[0]) ** 2 + (a[1] - b[1]) ** 2
 
@@ -178,8 +181,8 @@ class SlotsMixin:
                 for j in range(i + 1, len(held)):
                     (ka, a), (kb, b) = held[i], held[j]
                     pa, pb = seen[a], seen[b]
-                    if _d2(pa, pb) > SWAP_CONTACT * SWAP_CONTACT:
-                        continue  # not in each other's way
+                    if (pa[0] - pb[0]) ** 2 + (pa[1] - pb[1]) ** 2 > _SWAP_CONTACT2:
+                        continue  # not in each other's way (_d2, inline: most pairs end here)
                     ta, tb = slots[ka][1], slots[kb][1]
                     now = _d2(pa, ta) + _d2(pb, tb)
                     if _d2(pa, tb) + _d2(pb, ta) < now - SWAP_GAIN:
