@@ -174,9 +174,9 @@ class SlotsMixin:
         each is nearer the other's: a robot whose slot is in the front rank but which is
         right behind the robot of the rear rank would have to pass it (in a formation of
         several ranks; new, derived: such a pair pushed each other out of the formation)."""
-        seen = self.seen[u]
+        seen, holder = self.seen[u], st.holder.get
         for keys in self._columns(u, slots):
-            held = [(k, st.holder[k]) for k in keys if k in st.holder and st.holder[k] in seen]
+            held = [(k, c) for k in keys if (c := holder(k)) is not None and c in seen]
             for i in range(len(held)):
                 for j in range(i + 1, len(held)):
                     (ka, a), (kb, b) = held[i], held[j]
