@@ -19,6 +19,7 @@ from __future__ import annotations
 
 from ..gene import ROBOT, UAV
 from .nodes import LOST_TICKS
+from .slots import ADOPT_REACH
 
 __all__ = ["HEIR_TIMEOUT", "INIT_TICKS", "JOIN_GRACE", "REPORT_WINDOW", "ElectionMixin"]
 
@@ -124,6 +125,7 @@ class ElectionMixin:
         Several robots may name different parents of a tree ``u`` may join; not all of
         them have a free UAV branch. ``u`` reports to the one it reported to least
         recently (ties: deny order), so a full parent does not hold it back for good.
+        An "invite" from a UAV (:meth:`_invite_roots`) counts as a deny naming it.
         """
         st = self.uav[u]
         options: list[str] = []
@@ -184,11 +186,34 @@ class ElectionMixin:
         are taken (nearest-first matching), so that a UAV does not fly across the
         formation to a branch meant for another (a scaling choice; the reference has at
         most as many reporters as branches).
+
+        In a balanced tree's warm-up (``join_radius`` set) a UAV of the tree that takes
+        a reporting root into no branch denies it as a robot would, naming its own
+        parent: the root reports there next, and so climbs the tree to the UAV whose
+        free branch it is in (new; :meth:`_redirect`).
         """
+        taken = self._take_reporters(u, reports)
+        if self.join_radius is not None and reports:
+            self._redirect(u, reports, taken)
+
+    def _redirect(self, u: str, reports, taken) -> None:
+        """Deny the reporting roots ``u`` did not take, naming its parent (warm-up of a
+        balanced tree): a root that sees only robots of a UAV without a free branch for
+        it (a leaf of the tree next to it) would otherwise report there until the
+        warm-up ends and never join (the tree at 256 robots, seed 1: u43)."""
+        st = self.uav[u]
+        if st.parent is None or self.tick >= INIT_TICKS or self._still_joining(u):
+            return
+        for v in reports:
+            if v not in taken and v not in st.children and v != st.parent:
+                self._send(u, v, "deny", (st.parent, st.brain))
+
+    def _take_reporters(self, u: str, reports) -> set[str]:
+        """The reporters :meth:`_answer_reports` recruits (the recruits sent)."""
         st = self.uav[u]
         free = self._free_uav_branches(u)
         if free <= 0 and not st.reporters and not reports:
-            return
+            return set()
         cands = []
         for v, (sightings, *_info) in reports.items():
             if v in st.children or v == st.parent:
@@ -203,7 +228,7 @@ class ElectionMixin:
         for v, pose in cands:
             recent[v] = (self.tick, pose)
         if free <= 0 or self._still_joining(u):
-            return
+            return set()
         if self.join_radius is not None and self.tick < INIT_TICKS:
             cands = self._near_free_branches(u, cands)
         now = {v for v, _ in cands}
@@ -213,6 +238,36 @@ class ElectionMixin:
             cands = [c for c in cands if c[0] in picked]
         for v, _ in cands[:free]:
             self._send(u, v, "recruit", st.brain)
+        return {v for v, _ in cands[:free]}
+
+    def _invite_roots(self, u: str, denies) -> None:
+        """In a balanced tree's warm-up, invite the root UAV whose robot near a free UAV
+        branch of ``u`` denied it: that UAV is where ``u``'s missing child belongs.
+
+        The child is a root holding the robots of its own cell; it need not see a robot
+        of ``u`` (a parent flies high and sees its children's robots, a child does not
+        see its parent's), so ``u`` recruits the root itself, which reports for duty and
+        is taken into the branch as any reporter (new; reference 6: a parent and its
+        child see the same robots)."""
+        st = self.uav[u]
+        if (self.join_radius is None or st.parent is None or self.tick >= INIT_TICKS
+                or not denies or self._free_uav_branches(u) <= 0 or self._still_joining(u)):
+            return
+        spots = [t for k, (kind, t) in self.slots(u).items() if kind == UAV and k not in st.holder]
+        seen, r2 = self.seen[u], ADOPT_REACH * ADOPT_REACH
+        mine = self.rank.get(st.brain, 1 << 30)
+        for m in denies:
+            root, brain = m.payload
+            if (root is None or root != brain or root not in self.uav or root == u
+                    or root in st.children or self.rank[root] <= mine):
+                continue
+            p = seen.get(m.sender)
+            if p is None or not any(_d2(t, p) <= r2 for t in spots):
+                continue
+            if st.invited.get(root, -1 << 30) > self.tick - LOST_TICKS:
+                continue
+            st.invited[root] = self.tick
+            self._send(u, root, "invite", (u, st.brain))
 
     def _still_joining(self, u: str) -> bool:
         """A root that will itself join a brain of lower rank (the warm-up rule), or a new
