@@ -250,8 +250,8 @@ class ElectionMixin:
         is taken into the branch as any reporter (new; reference 6: a parent and its
         child see the same robots)."""
         st = self.uav[u]
-        if (self.join_radius is None or st.parent is None or self.tick >= INIT_TICKS
-                or not denies or self._free_uav_branches(u) <= 0 or self._still_joining(u)):
+        if (self.join_radius is None or self.tick >= INIT_TICKS or not denies
+                or self._free_uav_branches(u) <= 0 or self._still_joining(u)):
             return
         spots = [t for k, (kind, t) in self.slots(u).items() if kind == UAV and k not in st.holder]
         seen, r2 = self.seen[u], ADOPT_REACH * ADOPT_REACH
