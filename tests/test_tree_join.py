@@ -1,9 +1,9 @@
-"""The balanced tree's warm-up: every UAV joins its gene parent and recruits its own cell
+"""The balanced tree's warm-up: every UAV joins the UAV whose free branch it is in
 (docs/model.md, "The balanced tree at 256 and 512 robots"), on hand-built states."""
 
 from commsim.topologies.balanced import balanced_gene
 from commsim.topologies.caterpillar import line_slots
-from commsim.topologies.gene import ROBOT, UAV
+from commsim.topologies.gene import UAV
 from commsim.topologies.sons.nodes import Child
 from commsim.topologies.sons.protocol import SoNS
 
@@ -26,8 +26,9 @@ class M:
 
 
 def tree(n_uavs=4, tall=True):
-    """A 32-robot balanced tree's SoNS; u0 high (a recruiting reach) and its first free
-    UAV branch's place (u0's body frame)."""
+    """A 32-robot balanced tree's SoNS in the warm-up (``join_radius`` set unless not
+    ``tall``), u0 high (a recruiting reach), and u0's first UAV branch's place (its body
+    frame)."""
     net = FakeNet()
     gene = balanced_gene([(0.0, y) for y in line_slots(32)], 4)
     s = SoNS(net, [f"u{k}" for k in range(n_uavs)], [f"r{k}" for k in range(8)], gene,
@@ -35,35 +36,6 @@ def tree(n_uavs=4, tall=True):
     s.tick = 5
     branch = next(t for _, (kind, t) in s.slots("u0").items() if kind == UAV)
     return s, net, branch
-
-
-def test_a_high_uav_takes_one_robot_at_a_free_branch_and_leaves_the_cell_to_the_child():
-    s, net, (bx, by) = tree()
-    s.seen["u0"] = {f"r{k}": (bx + 0.05 * k, by + 0.02 * k, 0.0) for k in range(5)}
-    s._recruit("u0")
-    recruited = [b for a, b, kind, _ in net.sent if a == "u0" and kind == "recruit"]
-    assert recruited == ["r0"]  # the nearest only: the child finds the tree through it
-    # once it holds a robot there, it recruits none there
-    s.uav["u0"].children["r0"] = Child(ROBOT, pose=s.seen["u0"]["r0"])
-    net.sent.clear()
-    s._recruit("u0")
-    assert not [m for m in net.sent if m[2] == "recruit"]
-
-
-def test_after_the_warm_up_a_high_uav_recruits_the_whole_free_branch_again():
-    s, net, (bx, by) = tree()
-    s.tick = 1000
-    s.seen["u0"] = {f"r{k}": (bx + 0.05 * k, by + 0.02 * k, 0.0) for k in range(5)}
-    s._recruit("u0")
-    assert len([m for m in net.sent if m[2] == "recruit"]) == 5
-
-
-def test_a_uav_without_its_branch_recruits_only_near_its_own_place():
-    s, net, (bx, by) = tree()
-    s.recruit_reach["u1"] = 0.75  # u1: a root of rank 1 in the warm-up, the whole gene
-    s.seen["u1"] = {"r0": (bx, by, 0.0), "r1": (0.1, 0.0, 0.0)}
-    s._recruit("u1")
-    assert [b for a, b, kind, _ in net.sent if kind == "recruit"] == ["r1"]
 
 
 def test_a_parent_invites_the_root_whose_robot_denies_it_at_a_free_branch():
@@ -99,3 +71,10 @@ def test_the_caterpillar_has_none_of_it():
     s.uav_step("u0", [M("r0", "deny", ("u2", "u2"))])
     kinds = [kind for _, _, kind, _ in net.sent]
     assert "invite" not in kinds and kinds.count("recruit") == 5
+    # nor a deny to a reporter it does not take
+    s.uav["u1"].parent, s.uav["u1"].brain = "u0", "u0"
+    s._set_gene("u1", next(b for b in s.gene.children if b.kind == UAV))
+    net.sent.clear()
+    s.uav_step("u1", [M("u0", "brain", ("u0", ())),
+                      M("u3", "reportForDuty", ({"r0": (0.0, 0.0, 0.0)}, [], 0, 0, False))])
+    assert not [m for m in net.sent if m[2] == "deny"]

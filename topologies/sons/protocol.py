@@ -25,7 +25,7 @@ Loss
 from __future__ import annotations
 
 from ..gene import ROBOT, UAV, Branch
-from .election import INIT_TICKS, ElectionMixin
+from .election import ElectionMixin
 from .links import LinksMixin
 from .nodes import LOST_TICKS, Child, RobotNode, Sighting, UavNode
 from .pose import PoseMixin
@@ -316,52 +316,16 @@ class SoNS(LinksMixin, ElectionMixin, PoseMixin, SlotsMixin, RebalanceMixin):
         A UAV that sees far (a balanced tree's high UAV) recruits only the robots it may
         drive, and those where its missing children belong: their robots deny it, the
         children report for duty and fill its branches (new; a scaling choice).
-
-        In the warm-up of a balanced tree (``join_radius`` set) each UAV recruits the
-        robots of its own cell and leaves its children's cells to them (new):
-
-        * a UAV that does not hold its branch yet (:meth:`_still_joining`) recruits only
-          near its own place: the UAV branches of the whole gene it carries until then
-          are the brain's, around the brain, not its own;
-        * near a free UAV branch it recruits only the robot nearest the branch, and only
-          while it holds none there: one robot is enough for the missing child to find the
-          tree (it is denied by that robot, naming this UAV, and reports for duty; a
-          child holding robots of its own is invited, :meth:`_invite_roots`), and the
-          child's cell is the child's to recruit. Before, a high UAV took the whole cell
-          of every missing child and then had to drive each robot to the child's slots.
         """
         st = self.uav[u]
         ox, oy = st.origin
-        r2, seen = reach * reach, self.seen[u]
-        warmup = self.join_radius is not None and self.tick < INIT_TICKS
-        points = [(ox, oy)]
-        beacons = []
-        if not (warmup and self._still_joining(u)):
-            free = [t for k, (kind, t) in self.slots(u).items()
-                    if kind == UAV and k not in st.holder]
-            if warmup:
-                beacons = self._beacons(u, robots, free, r2)
-            else:
-                points += free
+        points = [(ox, oy)] + [t for k, (kind, t) in self.slots(u).items()
+                               if kind == UAV and k not in st.holder]
         points += self._need(u)  # where robots handed to it are driven
+        r2, seen = reach * reach, self.seen[u]
         return [r for r in robots
-                if r in beacons or any((seen[r][0] - px) ** 2 + (seen[r][1] - py) ** 2 <= r2
-                                       for px, py in points)]
-
-    def _beacons(self, u: str, robots: list[str], free: list, r2: float) -> list[str]:
-        """For each free UAV branch point in ``free`` (body frame) near which ``u`` holds
-        no robot child: the robot of ``robots`` seen nearest it, within ``sqrt(r2)``."""
-        seen = self.seen[u]
-        held = [ch.pose for ch in self.uav[u].children.values() if ch.kind == ROBOT]
-        out = []
-        for tx, ty in free:
-            if any((p[0] - tx) ** 2 + (p[1] - ty) ** 2 <= r2 for p in held):
-                continue
-            near = [((seen[r][0] - tx) ** 2 + (seen[r][1] - ty) ** 2, r) for r in robots]
-            near = [dr for dr in near if dr[0] <= r2]
-            if near:
-                out.append(min(near)[1])
-        return out
+                if any((seen[r][0] - px) ** 2 + (seen[r][1] - py) ** 2 <= r2
+                       for px, py in points)]
 
     # ----------------------------------------------------------------- robot protocol
     def robot_step(self, r: str, inbox) -> None:
