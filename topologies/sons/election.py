@@ -6,6 +6,13 @@ Joining rule (loop breaking)
     outcome, reference 10.2 item 12). Afterwards only a UAV whose parent went silent
     (failed) may re-join, and only the tree of its elected brain (below); a dismissed UAV
     stays a root, as in the original ("UAVs cannot re-join after tick 1000").
+Finding the branch (balanced tree, new)
+    In a balanced tree's warm-up (``join_radius`` set) a parent invites the root whose
+    robot denies it at a free UAV branch (:meth:`ElectionMixin._invite_roots`), and a UAV
+    without a branch for a reporting root denies it naming its own parent
+    (:meth:`ElectionMixin._redirect`): without them a root that sees no robot of the UAV
+    whose branch it is in reports to the wrong UAV until the warm-up ends (docs/model.md,
+    "The balanced tree at 256 and 512 robots").
 Brain election (new, beyond the original)
     A UAV whose parent was the brain and fell silent becomes a root and elects the first
     of the heirs it last heard of (the live-at-last-report UAV of lowest creation rank
