@@ -185,6 +185,7 @@ class SoNS(LinksMixin, ElectionMixin, PoseMixin, SlotsMixin, RebalanceMixin):
         self._accept_uav_parent(u, recruits)
         self._track_children(u, reports)
         self._answer_reports(u, reports)
+        self._invite_roots(u, denies)
         self._join(u, denies)
         self._elect_timeout(u)
         self._assign_slots(u)
@@ -219,6 +220,8 @@ class SoNS(LinksMixin, ElectionMixin, PoseMixin, SlotsMixin, RebalanceMixin):
                 denies.append(m)
                 if m.payload[1] == st.brain:
                     st.kin[m.sender] = self.tick  # a robot of my own tree
+            elif k == "invite":
+                denies.append(m)  # a UAV of a tree: report for duty to it
             elif k == "reportForDuty":
                 reports[m.sender] = m.payload
             elif k == "recruit":
