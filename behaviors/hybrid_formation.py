@@ -161,6 +161,11 @@ class HybridFormation(Approach):
                                   "original does", source="original"),
         "recruit_backoff": Option(RECRUIT_BACKOFF, "ticks a UAV waits before recruiting a "
                                                    "robot again (0: every tick)", minimum=0),
+        "congestion_backoff": Option(True, "a UAV whose send queue is backed up recruits "
+                                           "each robot at most once per recruit_backoff "
+                                           "ticks until it answers (false: every tick; "
+                                           "with unlimited capacity nothing is queued and "
+                                           "the rule never acts)"),
         "warmup_traffic_rule": Option(False, "the avoid/avoid2 traffic rule also before tick "
                                              "1000"),
         "shape": Option("caterpillar", "how the UAVs are linked: the study's caterpillar, or "
@@ -261,6 +266,7 @@ class HybridFormation(Approach):
         # a balanced tree's UAVs start on their branches: each joins its own
         self.sons = SoNS(sim.network, self.unodes, self.rnodes, self.gene,
                          recruit_backoff=self.opts["recruit_backoff"],
+                         congestion_backoff=self.opts["congestion_backoff"],
                          join_radius=JOIN_RADIUS if self.tall else None)
         self.sons.on_new_brain = self._on_new_brain
         if sim.scenario.field_width > STUDY_FIELD:  # derived, beyond the study's field

@@ -124,6 +124,58 @@ def test_unparented_robot_acks_the_first_recruit_and_denies_the_rest():
     assert ("r0", "u1", "deny", ("u0", "u0")) in net.sent
 
 
+class QueuedNet(FakeNet):
+    """A fake network whose nodes in ``backed_up`` have messages waiting in their queue."""
+
+    def __init__(self, backed_up=()):
+        super().__init__()
+        self.backed_up = set(backed_up)
+
+    def backlog(self, node):
+        return 5 if node in self.backed_up else 0
+
+
+class Msg:
+    def __init__(self, sender, kind, payload=None):
+        self.sender, self.kind, self.payload = sender, kind, payload
+
+
+def _recruits_to(net, robot):
+    return [t for t in range(len(net.sent)) if net.sent[t][1:3] == (robot, "recruit")]
+
+
+@pytest.mark.parametrize("backed_up", [False, True])
+def test_a_backed_up_uav_recruits_a_robot_once_until_it_answers(backed_up):
+    net = QueuedNet(["u0"] if backed_up else [])
+    s = SoNS(net, ["u0"], ["r0"], original_gene())
+    counts = []
+    for tick in range(1, 5):  # r0 in view, never answering
+        s.sense(tick, {"u0": {"r0": (0.1, 0.0, 0.0)}})
+        s.uav_step("u0", [])
+        counts.append(len(_recruits_to(net, "r0")))
+    assert counts == ([1, 1, 1, 1] if backed_up else [1, 2, 3, 4])
+    if not backed_up:
+        return
+    # an answer (a deny naming another brain) lets it recruit again at once
+    s.sense(5, {"u0": {"r0": (0.1, 0.0, 0.0)}})
+    s.uav_step("u0", [Msg("r0", "deny", ("u9", "u9"))])
+    assert len(_recruits_to(net, "r0")) == 2
+    # no answer: again after recruit_backoff ticks
+    for tick in range(6, 6 + RECRUIT_BACKOFF):
+        s.sense(tick, {"u0": {"r0": (0.1, 0.0, 0.0)}})
+        s.uav_step("u0", [])
+    assert len(_recruits_to(net, "r0")) == 3
+
+
+def test_congestion_backoff_off_recruits_every_tick_even_when_backed_up():
+    net = QueuedNet(["u0"])
+    s = SoNS(net, ["u0"], ["r0"], original_gene(), congestion_backoff=False)
+    for tick in range(1, 4):
+        s.sense(tick, {"u0": {"r0": (0.1, 0.0, 0.0)}})
+        s.uav_step("u0", [])
+    assert len(_recruits_to(net, "r0")) == 3
+
+
 # ---------------------------------------------------------------- protocol in a run
 def check_every_tick(sim):
     sim.observers.append(lambda s: s.approach.sons.check_invariants())

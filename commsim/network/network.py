@@ -777,6 +777,34 @@ class Network:
         """
         return {node: len(q) for node, q in self._queues.items()}
 
+    def backlog(self, node: str) -> int:
+        """Messages waiting in ``node``'s own send queue (a node knows its queue).
+
+        Parameters
+        ----------
+        node : str
+            A node id.
+
+        Returns
+        -------
+        int
+            0 unless a capacity held some of its messages back at the last
+            :meth:`end_tick`.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from commsim.config.scenario import NetworkConfig
+        >>> net = Network(NetworkConfig(capacity_msgs=1), np.random.default_rng(0),
+        ...               position=lambda n: (0.0, 0.0), radio_range=lambda n: 1.5)
+        >>> net.deliver(1); net.send_many("u0", ["r0", "r1", "r2"], "recruit"); net.end_tick(1)
+        3
+        >>> net.backlog("u0"), net.backlog("r0")
+        (2, 0)
+        """
+        queue = self._queues.get(node)
+        return len(queue) if queue else 0
+
     @property
     def in_flight(self) -> int:
         """Messages accepted but not yet delivered or dropped (queued ones included)."""

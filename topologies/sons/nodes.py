@@ -71,15 +71,18 @@ class UavNode:
     """The brain an orphan lost (for the election record)."""
     slot_memo: tuple | None = None
     rev: int = 0
+    """Bumped whenever ``holder`` changes (keys the slot memo)."""
     settled: dict | None = None
     """The slot table under which every child last had a slot (skip re-assigning)."""
-    """Bumped whenever ``holder`` changes (keys the slot memo)."""
     asked: int = -(1 << 30)
     """Tick this UAV last asked a child UAV for a spare robot."""
     invited: dict[str, int] = field(default_factory=dict)
     """Former siblings this (new) brain recruited, and when."""
     kin: dict[str, int] = field(default_factory=dict)
     """Robot -> tick of its last deny naming this UAV's own brain."""
+    unanswered: dict[str, int] = field(default_factory=dict)
+    """Robot -> tick of this UAV's last recruit to it that it has had no answer to (only
+    kept when ``recruit_retry`` is set)."""
     origin: tuple[float, float] = (0.0, 0.0)
     """Formation origin in the body frame: where the brain's slots are centred (a new brain
     flies there, the old brain's place)."""

@@ -65,6 +65,10 @@ class SoNS(LinksMixin, ElectionMixin, PoseMixin, SlotsMixin, RebalanceMixin):
         (UAVs not listed recruit every robot they see).
     join_radius : float, optional
         In the warm-up, a reporting UAV is taken only into a free branch this close (m).
+    congestion_backoff : bool
+        A UAV whose own send queue is backed up recruits each robot at most once per
+        ``recruit_backoff`` ticks until the robot answers (False: every tick, as with no
+        queue).
 
     Examples
     --------
@@ -82,7 +86,7 @@ class SoNS(LinksMixin, ElectionMixin, PoseMixin, SlotsMixin, RebalanceMixin):
                  recruit_backoff: int = RECRUIT_BACKOFF, pose_from: str = "first",
                  pose_alignment: str = "aligned",
                  recruit_reach: dict[str, float] | None = None,
-                 join_radius: float | None = None):
+                 join_radius: float | None = None, congestion_backoff: bool = True):
         self.net = network
         self.pose_from = pose_from
         self.robot_number = {r: int(r[1:]) for r in robots}
@@ -91,6 +95,10 @@ class SoNS(LinksMixin, ElectionMixin, PoseMixin, SlotsMixin, RebalanceMixin):
         self.moved: dict[str, tuple[float, float]] = {}
         """UAV -> its body-frame displacement over the last tick (set by the controller)."""
         self.recruit_backoff = recruit_backoff
+        self._backlog = getattr(network, "backlog", None) if congestion_backoff else None
+        """The network's :meth:`~commsim.network.network.Network.backlog`, when a UAV whose
+        send queue is backed up recruits each robot at most once per ``recruit_backoff``
+        ticks until the robot answers (else None)."""
         self.join_radius = join_radius
         """In the warm-up a parent takes a reporting UAV only into a free branch this close
         to it (m); None: any free branch (the nearest reporters first)."""
@@ -207,10 +215,13 @@ class SoNS(LinksMixin, ElectionMixin, PoseMixin, SlotsMixin, RebalanceMixin):
         denies = []
         recruits = []
         reports = {}
+        unanswered = st.unanswered
         for m in inbox:
             if m.sender == st.parent:
                 heard = True
             k = m.kind
+            if unanswered:
+                unanswered.pop(m.sender, None)
             if k == "ack":
                 if m.sender not in st.children and m.sender != st.parent:
                     st.children[m.sender] = Child(UAV if m.sender[0] == "u" else ROBOT)
@@ -288,6 +299,12 @@ class SoNS(LinksMixin, ElectionMixin, PoseMixin, SlotsMixin, RebalanceMixin):
         quiet = self.tick - self.recruit_backoff
         children, kin, never = st.children, st.kin, -1 << 30
         targets = [r for r in self.seen[u] if r not in children and kin.get(r, never) <= quiet]
+        if targets and self._backlog is not None and self._backlog(u):
+            # a congested UAV: each robot once until it answers or recruit_backoff passes
+            asked, again = st.unanswered, quiet
+            targets = [r for r in targets if asked.get(r, never) <= again]
+            for r in targets:
+                asked[r] = self.tick
         reach = self.recruit_reach.get(u)
         if reach is not None and targets:
             targets = self._within_reach(u, targets, reach)
