@@ -163,7 +163,7 @@ class HybridFormation(Approach):
                                                    "robot again (0: every tick)", minimum=0),
         "congestion_backoff": Option(True, "a UAV whose send queue is backed up recruits "
                                            "each robot at most once per recruit_backoff "
-                                           "ticks until it answers (false: every tick; "
+                                           "ticks (false: every tick; "
                                            "with unlimited capacity nothing is queued and "
                                            "the rule never acts)"),
         "warmup_traffic_rule": Option(False, "the avoid/avoid2 traffic rule also before tick "

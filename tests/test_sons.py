@@ -145,7 +145,7 @@ def _recruits_to(net, robot):
 
 
 @pytest.mark.parametrize("backed_up", [False, True])
-def test_a_backed_up_uav_recruits_a_robot_once_until_it_answers(backed_up):
+def test_a_backed_up_uav_recruits_a_robot_once_per_backoff(backed_up):
     net = QueuedNet(["u0"] if backed_up else [])
     s = SoNS(net, ["u0"], ["r0"], original_gene())
     counts = []
@@ -156,15 +156,14 @@ def test_a_backed_up_uav_recruits_a_robot_once_until_it_answers(backed_up):
     assert counts == ([1, 1, 1, 1] if backed_up else [1, 2, 3, 4])
     if not backed_up:
         return
-    # an answer (a deny naming another brain) lets it recruit again at once
-    s.sense(5, {"u0": {"r0": (0.1, 0.0, 0.0)}})
-    s.uav_step("u0", [Msg("r0", "deny", ("u9", "u9"))])
-    assert len(_recruits_to(net, "r0")) == 2
-    # no answer: again after recruit_backoff ticks
-    for tick in range(6, 6 + RECRUIT_BACKOFF):
+    # a deny naming another brain does not bring it forward: again at tick 1 + backoff
+    for tick in range(5, 1 + RECRUIT_BACKOFF):
         s.sense(tick, {"u0": {"r0": (0.1, 0.0, 0.0)}})
-        s.uav_step("u0", [])
-    assert len(_recruits_to(net, "r0")) == 3
+        s.uav_step("u0", [Msg("r0", "deny", ("u9", "u9"))])
+    assert len(_recruits_to(net, "r0")) == 1
+    s.sense(1 + RECRUIT_BACKOFF, {"u0": {"r0": (0.1, 0.0, 0.0)}})
+    s.uav_step("u0", [])
+    assert len(_recruits_to(net, "r0")) == 2
 
 
 def test_congestion_backoff_off_recruits_every_tick_even_when_backed_up():

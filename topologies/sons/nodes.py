@@ -80,9 +80,8 @@ class UavNode:
     """Former siblings this (new) brain recruited, and when."""
     kin: dict[str, int] = field(default_factory=dict)
     """Robot -> tick of its last deny naming this UAV's own brain."""
-    unanswered: dict[str, int] = field(default_factory=dict)
-    """Robot -> tick of this UAV's last recruit to it that it has had no answer to (only
-    kept when ``recruit_retry`` is set)."""
+    recruited: dict[str, int] = field(default_factory=dict)
+    """Robot -> tick of this UAV's last recruit to it while its send queue was backed up."""
     origin: tuple[float, float] = (0.0, 0.0)
     """Formation origin in the body frame: where the brain's slots are centred (a new brain
     flies there, the old brain's place)."""

@@ -67,8 +67,7 @@ class SoNS(LinksMixin, ElectionMixin, PoseMixin, SlotsMixin, RebalanceMixin):
         In the warm-up, a reporting UAV is taken only into a free branch this close (m).
     congestion_backoff : bool
         A UAV whose own send queue is backed up recruits each robot at most once per
-        ``recruit_backoff`` ticks until the robot answers (False: every tick, as with no
-        queue).
+        ``recruit_backoff`` ticks (False: every tick, as with no queue).
 
     Examples
     --------
@@ -98,7 +97,7 @@ class SoNS(LinksMixin, ElectionMixin, PoseMixin, SlotsMixin, RebalanceMixin):
         self._backlog = getattr(network, "backlog", None) if congestion_backoff else None
         """The network's :meth:`~commsim.network.network.Network.backlog`, when a UAV whose
         send queue is backed up recruits each robot at most once per ``recruit_backoff``
-        ticks until the robot answers (else None)."""
+        ticks (else None)."""
         self.join_radius = join_radius
         """In the warm-up a parent takes a reporting UAV only into a free branch this close
         to it (m); None: any free branch (the nearest reporters first)."""
@@ -215,13 +214,10 @@ class SoNS(LinksMixin, ElectionMixin, PoseMixin, SlotsMixin, RebalanceMixin):
         denies = []
         recruits = []
         reports = {}
-        unanswered = st.unanswered
         for m in inbox:
             if m.sender == st.parent:
                 heard = True
             k = m.kind
-            if unanswered:
-                unanswered.pop(m.sender, None)
             if k == "ack":
                 if m.sender not in st.children and m.sender != st.parent:
                     st.children[m.sender] = Child(UAV if m.sender[0] == "u" else ROBOT)
@@ -300,11 +296,11 @@ class SoNS(LinksMixin, ElectionMixin, PoseMixin, SlotsMixin, RebalanceMixin):
         children, kin, never = st.children, st.kin, -1 << 30
         targets = [r for r in self.seen[u] if r not in children and kin.get(r, never) <= quiet]
         if targets and self._backlog is not None and self._backlog(u):
-            # a congested UAV: each robot once until it answers or recruit_backoff passes
-            asked, again = st.unanswered, quiet
-            targets = [r for r in targets if asked.get(r, never) <= again]
+            # backed up: each robot at most once per recruit_backoff ticks
+            last = st.recruited
+            targets = [r for r in targets if last.get(r, never) <= quiet]
             for r in targets:
-                asked[r] = self.tick
+                last[r] = self.tick
         reach = self.recruit_reach.get(u)
         if reach is not None and targets:
             targets = self._within_reach(u, targets, reach)
