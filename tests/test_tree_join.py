@@ -78,3 +78,13 @@ def test_the_caterpillar_has_none_of_it():
     s.uav_step("u1", [M("u0", "brain", ("u0", ())),
                       M("u3", "reportForDuty", ({"r0": (0.0, 0.0, 0.0)}, [], 0, 0, False))])
     assert not [m for m in net.sent if m[2] == "deny"]
+
+
+def test_a_parent_asks_the_nearest_child_with_a_surplus_for_a_spare():
+    # u1 comes first among u0's children but is far from u0's unfilled slot; u2 is near
+    s, net, _ = tree(tall=False)
+    (px, py), _direct = s._needs("u0")[0]
+    for v, pose in (("u1", (px + 6.0, py, 0.0)), ("u2", (px + 0.3, py, 0.0))):
+        s.uav["u0"].children[v] = Child(UAV, pose=pose, spare=2)
+    s._ask_spares("u0")
+    assert [b for a, b, kind, _ in net.sent if kind == "assign"] == ["u2"]

@@ -97,7 +97,8 @@ class RebalanceMixin:
         """The parent asked for a spare robot for its slot at ``point`` (own frame).
 
         Without a spare of its own, ``u`` relays: it hands up its robot nearest the
-        point and asks a child UAV whose sub-tree has a spare for one in its place.
+        point and asks the child UAV nearest the point, of those whose sub-tree has a
+        spare, for one in its place.
         """
         st = self.uav[u]
         if st.parent is None:
@@ -106,10 +107,10 @@ class RebalanceMixin:
                 if ch.kind == ROBOT and ch.key is None and ch.handoff is None]
         relay = None
         if not free:
-            relay = next((v for v, ch in st.children.items()
-                          if ch.kind == UAV and ch.spare > 0), None)
-            if relay is None:
+            relays = [v for v, ch in st.children.items() if ch.kind == UAV and ch.spare > 0]
+            if not relays:
                 return
+            relay = min(relays, key=lambda v: _d2(st.children[v].pose, point))
             free = [c for c, ch in st.children.items()
                     if ch.kind == ROBOT and ch.handoff is None and c in self.seen[u]]
             if not free:
@@ -135,8 +136,9 @@ class RebalanceMixin:
         st.kin.clear()  # recruit again at once: the spare is on its way
 
     def _ask_spares(self, u: str) -> None:
-        """Ask a child UAV with a spare robot in its sub-tree for one, for an own unfilled
-        slot or for a needy child UAV (deeper needs: to ``u`` itself, to pass it on)."""
+        """Ask the child UAV nearest the need, of those with a spare robot in their sub-tree,
+        for one, for an own unfilled slot or for a needy child UAV (deeper needs: to ``u``
+        itself, to pass it on)."""
         st = self.uav[u]
         if self.tick - st.asked < ASK_EVERY:
             return
@@ -147,10 +149,9 @@ class RebalanceMixin:
         if not need:
             return
         point, direct = need[0]
-        for v, ch in st.children.items():
-            if _has_surplus(ch):
-                self._ask_child(u, v, point if direct or self.sees_far(u) else (0.0, 0.0))
-                return
+        v = min((v for v, ch in st.children.items() if _has_surplus(ch)),
+                key=lambda v: _d2(st.children[v].pose, point))  # the nearest: shortest drive
+        self._ask_child(u, v, point if direct or self.sees_far(u) else (0.0, 0.0))
 
     def _rebalance(self, u: str) -> None:
         """Hand spare robots down to child UAVs whose sub-trees need them.
