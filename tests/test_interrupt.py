@@ -53,6 +53,15 @@ MESSAGE = re.compile(r"^commsim: interrupted: (\d+) of 6 trials written to (.+);
                      r"resume with: (commsim sweep .* --resume)$", re.MULTILINE)
 
 
+def _default_sigint() -> None:
+    """In the sweep's process before exec: Ctrl-C as on a terminal's foreground job.
+
+    A shell without job control starts background commands with SIGINT ignored, and an
+    ignored signal stays ignored across exec, so a suite run as ``cmd &`` would give the
+    sweep a SIGINT it cannot receive."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def descendants(pid: int) -> list[int]:
     """The pids of a process's children and their children."""
     try:
@@ -97,7 +106,8 @@ def test_an_interrupted_pool_sweep_stops_its_workers_and_resumes(tmp_path, how):
     proc = subprocess.Popen([sys.executable, "-m", "commsim", "sweep", str(cfg),
                              "--workers", "2", "--chunk-trials", "1", "--no-progress"],
                             cwd=tmp_path, env=env, start_new_session=True,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=_default_sigint)
     try:
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline and proc.poll() is None:
