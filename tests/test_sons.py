@@ -166,6 +166,20 @@ def test_a_backed_up_uav_recruits_a_robot_once_per_backoff(backed_up):
     assert len(_recruits_to(net, "r0")) == 2
 
 
+def test_a_backed_up_uav_recruits_a_robot_the_tick_it_comes_within_reach():
+    # a robot seen out of a high UAV's reach is not recruited, so it is not held back
+    # once it comes within reach
+    net = QueuedNet(["u0"])
+    s = SoNS(net, ["u0"], ["r0"], original_gene())
+    s.recruit_reach["u0"] = 0.3
+    s.sense(1, {"u0": {"r0": (2.0, 0.0, 0.0)}})
+    s.uav_step("u0", [])
+    assert _recruits_to(net, "r0") == []
+    s.sense(2, {"u0": {"r0": (0.1, 0.0, 0.0)}})
+    s.uav_step("u0", [])
+    assert len(_recruits_to(net, "r0")) == 1
+
+
 def test_congestion_backoff_off_recruits_every_tick_even_when_backed_up():
     net = QueuedNet(["u0"])
     s = SoNS(net, ["u0"], ["r0"], original_gene(), congestion_backoff=False)

@@ -295,15 +295,16 @@ class SoNS(LinksMixin, ElectionMixin, PoseMixin, SlotsMixin, RebalanceMixin):
         quiet = self.tick - self.recruit_backoff
         children, kin, never = st.children, st.kin, -1 << 30
         targets = [r for r in self.seen[u] if r not in children and kin.get(r, never) <= quiet]
-        if targets and self._backlog is not None and self._backlog(u):
-            # backed up: each robot at most once per recruit_backoff ticks
+        backed_up = bool(targets) and self._backlog is not None and self._backlog(u)
+        if backed_up:  # each robot at most once per recruit_backoff ticks
             last = st.recruited
             targets = [r for r in targets if last.get(r, never) <= quiet]
-            for r in targets:
-                last[r] = self.tick
         reach = self.recruit_reach.get(u)
         if reach is not None and targets:
             targets = self._within_reach(u, targets, reach)
+        if backed_up:  # marked only when recruited: one out of reach may come into it
+            for r in targets:
+                last[r] = self.tick
         if targets:  # one send per robot, in one call
             self._send_many(u, targets, "recruit", [st.brain] * len(targets))
 
