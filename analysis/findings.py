@@ -45,6 +45,8 @@ METRIC_NAMES = {"alpha": "completeness α (%)", "rho": "uniformity ρ", "T": "sw
                 "fallback_robots": "robots fallen back to the random walk",
                 "fallback_robot_ticks": "robot-ticks in the random walk"}
 """Summary column -> the name, with its unit, that a findings sentence uses for it."""
+POSSIBLE = {"alpha": (0.0, 100.0), "rho": (-math.inf, math.inf)}
+"""The values a metric can take; every other metric is a count, a time or a length (>= 0)."""
 NETWORK_BESIDE = ("fallback_robots", "queue_peak", "latency_mean")
 """What a coverage finding is read beside: whether the formation held its robots, and how
 loaded its network was (peak send queue, mean latency)."""
@@ -113,24 +115,37 @@ def fmt_p(p: float) -> str:
 def mean_ci(row, digits: int = 2) -> str:
     """A mean with its 95 % CI and sample size, as a findings sentence quotes it.
 
+    A t-interval from a few trials can leave the values the metric can take: a count
+    below 0, α above 100. When ``row`` names its ``metric`` and holds the sample's ``min``
+    and ``max``, such an interval is replaced by the observed range, which is then what
+    the sentence quotes (see :data:`POSSIBLE`).
+
     Parameters
     ----------
     row : mapping
         Anything indexable by ``"mean"``, ``"ci_lo"``, ``"ci_hi"`` and ``"n"``: a row of
-        :func:`describe_by`'s table, or a dict.
+        :func:`describe_by`'s table, or a dict. Optional ``"metric"``, ``"min"`` and
+        ``"max"`` enable the range.
     digits : int
-        Digits after the decimal point of the three numbers; default 2.
+        Digits after the decimal point of the numbers; default 2.
 
     Returns
     -------
     str
-        ``"M (95 % CI lo to hi, n = k)"``.
+        ``"M (95 % CI lo to hi, n = k)"``, or ``"M (range min to max, n = k)"``.
 
     Examples
     --------
     >>> mean_ci({"mean": 80.0, "ci_lo": 75.5, "ci_hi": 84.5, "n": 10}, 1)
     '80.0 (95 % CI 75.5 to 84.5, n = 10)'
+    >>> mean_ci({"metric": "fallback_robots", "mean": 1.0, "ci_lo": -3.3, "ci_hi": 5.3,
+    ...          "n": 3, "min": 0.0, "max": 3.0}, 1)
+    '1.0 (range 0.0 to 3.0, n = 3)'
     """
+    lo, hi = POSSIBLE.get(row.get("metric"), (0.0, math.inf))
+    if "min" in row and (row["ci_lo"] < lo or row["ci_hi"] > hi):
+        return (f"{fmt(row['mean'], digits)} (range {fmt(row['min'], digits)} to "
+                f"{fmt(row['max'], digits)}, n = {int(row['n'])})")
     return (f"{fmt(row['mean'], digits)} (95 % CI {fmt(row['ci_lo'], digits)} to "
             f"{fmt(row['ci_hi'], digits)}, n = {int(row['n'])})")
 
@@ -187,9 +202,11 @@ def describe_by(df: pd.DataFrame, by: Sequence[str], metric: str) -> pd.DataFram
         keys = keys if isinstance(keys, tuple) else (keys,)
         if metric not in g:
             continue
-        d = describe(pd.to_numeric(g[metric], errors="coerce"))
+        x = pd.to_numeric(g[metric], errors="coerce")
+        d = describe(x)
         rows.append({**dict(zip(by, keys, strict=True)), "metric": metric, "n": d.n,
-                     "mean": d.mean, "sd": d.sd, "ci_lo": d.ci_lo, "ci_hi": d.ci_hi})
+                     "mean": d.mean, "sd": d.sd, "ci_lo": d.ci_lo, "ci_hi": d.ci_hi,
+                     "min": float(x.min()), "max": float(x.max())})
     return pd.DataFrame(rows)
 
 
@@ -604,9 +621,11 @@ def failure_effects(df: pd.DataFrame, metrics: Sequence[str] = ("alpha", "rho"),
                 if len(vals) == 0:
                     continue
                 d = describe(vals)
-                row = {"mean": d.mean, "ci_lo": d.ci_lo, "ci_hi": d.ci_hi, "n": d.n}
+                row = {"metric": m, "mean": d.mean, "ci_lo": d.ci_lo, "ci_hi": d.ci_hi,
+                       "n": d.n, "min": float(vals.min()), "max": float(vals.max())}
                 rows.append({**ctx, "failure": fail, "metric": m, "n_fail": d.n,
-                             "mean_fail": d.mean, "ci_lo": d.ci_lo, "ci_hi": d.ci_hi})
+                             "mean_fail": d.mean, "ci_lo": d.ci_lo, "ci_hi": d.ci_hi,
+                             "min": row["min"], "max": row["max"]})
                 sentences.append(f"{approach_label(ctx['approach'])}{where}, {fail}: "
                                  f"{METRIC_NAMES.get(m, m)} {mean_ci(row, 1)}.")
     return Findings(sentences, pd.DataFrame(rows))

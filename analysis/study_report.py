@@ -178,8 +178,10 @@ def build_study_blocks(results: ResultSet, study: str, fig_dir: Path, title: str
     found = study_findings(results, study)
     blocks: list = [Heading(title, 1), Heading("Findings")]
     blocks.append(Text("Every sentence below is generated from the trial records: a mean with "
-                       "its 95 % CI and n, or a test with its p-value. The tables after them "
-                       "hold the same numbers."))
+                       "its 95 % CI and n, or a test with its p-value. Where a t-interval "
+                       "from a few trials would leave the values a metric can take (a count "
+                       "below 0, α above 100), the sentence gives the range over the trials "
+                       "instead. The tables after them hold the same numbers."))
     for _, f in found:
         for s in f.sentences:
             blocks.append(Text(f"- {s}"))

@@ -23,7 +23,7 @@ def synthetic_loss(seed=0):
 def test_degradation_sentences_quote_the_table():
     f = degradation(synthetic_loss(), "network.loss", "alpha")
     assert f.sentences
-    cells = {fmt(v) for c in ("mean", "ci_lo", "ci_hi") for v in f.table[c]}
+    cells = {fmt(v) for c in ("mean", "ci_lo", "ci_hi", "min", "max") for v in f.table[c]}
     levels = {str(v) for v in f.table["network.loss"]}
     for s in f.sentences:
         s = s.split("p = ")[0]  # p-values are checked by their own tests
@@ -109,7 +109,7 @@ def test_alpha_is_quoted_beside_queue_latency_and_lost_robots():
     walk = next(s for s in f.sentences if s.startswith("Random walk: "))
     assert "robots fallen back" not in walk  # the random walk has no formation to hold
     assert set(f.table["metric"]) == {"alpha", "fallback_robots", "queue_peak", "latency_mean"}
-    cells = {fmt(v) for c in ("mean", "ci_lo", "ci_hi") for v in f.table[c]}
+    cells = {fmt(v) for c in ("mean", "ci_lo", "ci_hi", "min", "max") for v in f.table[c]}
     for s in f.sentences:
         for x in re.findall(r"-?\d+\.\d+", s.split("p = ")[0]):
             assert x in cells or x in {str(v) for v in f.table["network.loss"]}, (x, s)
@@ -146,3 +146,15 @@ def test_a_uav_failure_is_read_beside_the_network_load():
     f = failure_effects(df, metrics=FAILURE_METRICS)
     assert set(f.table["metric"]) == {"alpha", "rho", "queue_peak", "latency_mean"}
     assert any("peak send queue (messages) 10.00 against 2.00" in s for s in f.sentences)
+
+
+def test_a_count_whose_interval_would_go_below_zero_is_quoted_as_its_range():
+    # three trials that lost 33, 48 and 190 robots: the t-interval's lower end is -124.89
+    rows = [{"approach": "hybrid_formation", "robots": n, "status": "ok", "queue_peak": 0.0,
+             "latency_mean": 1.0, "msgs_dropped_queue_overflow": 0.0, "alpha": 100.0,
+             "fallback_robots": lost * (n > 8), "T": 4101.0}
+            for n in (8, 512) for lost in (33.0, 48.0, 190.0)]
+    f = scaling(pd.DataFrame(rows))
+    said = " ".join(f.sentences)
+    assert "90.33 (range 33.00 to 190.00, n = 3)" in said
+    assert "-124.89" not in said
