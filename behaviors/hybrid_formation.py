@@ -131,6 +131,9 @@ cell of it in the warm-up (every UAV starts on its own branch; a derived choice)
 TAG_MARGIN = 0.014
 """Half the diagonal of a robot's 2 cm tag (m): a tag is seen whole only this far inside
 the footprint's edges (reference 5.0)."""
+SPARE_MARGIN = 0.25
+"""How far inside its view (m, one cell) a UAV holds a spare robot child on fields larger
+than the study's (option ``spare_margin``; a derived choice)."""
 SHAPES = ("caterpillar", "tree")
 """How the UAVs of the hybrid are linked (option ``shape``)."""
 FIXED_END_STEP = 4101
@@ -179,6 +182,12 @@ class HybridFormation(Approach):
                                     "unseen ticks, as the original; default: false on the "
                                     "study's 4 m field, true on larger fields)", kind=bool,
                               source="fix"),
+        "spare_margin": Option(None, "how far inside its view (m) a UAV holds a spare robot "
+                                     "child, which it found at the edge of its view (0: "
+                                     "where it was found, which can be the edge, where the "
+                                     "robot drops out of view; default: 0 on the study's "
+                                     "4 m field, 0.25 on larger fields)", kind=float,
+                               minimum=0.0, source="fix"),
         "assembly_wait": Option(None, "ticks the brain may wait after the initialisation "
                                       "until every slot of its tree is filled (0: it leaves "
                                       "at tick 1000, as the original's fixed initialisation; "
@@ -329,6 +338,13 @@ class HybridFormation(Approach):
         if self.keep_hidden:
             for a in range(self.m):
                 self._set_hidden_view(a)
+        margin = self.opts["spare_margin"]
+        self.spare_margin = (SPARE_MARGIN if sim.scenario.field_width > STUDY_FIELD else 0.0) \
+            if margin is None else margin
+        """How far inside its view a UAV holds a spare (m; 0: where it was found)."""
+        if self.spare_margin > 0:
+            for a in range(self.m):
+                self._set_hold_box(a)
         wait = self.opts["assembly_wait"]
         if wait is None:
             wait = assembly_wait(self.width) if sim.scenario.field_width > STUDY_FIELD else 0
@@ -357,6 +373,8 @@ class HybridFormation(Approach):
         node = self.unodes[a]
         if getattr(self, "keep_hidden", False):
             self._set_hidden_view(a)
+        if getattr(self, "spare_margin", 0.0) > 0:
+            self._set_hold_box(a)
         if high:
             self.sons.recruit_reach[node] = LOW_REACH
         else:
@@ -367,6 +385,13 @@ class HybridFormation(Approach):
         half diagonal), so that it keeps robot children hidden inside it."""
         hx, hy, disc = self.cameras[a].footprint(float(self.sim.world.uavs.z[a]))
         self.sons.view[self.unodes[a]] = (hx - TAG_MARGIN, hy - TAG_MARGIN, disc)
+
+    def _set_hold_box(self, a: int) -> None:
+        """Tell the SoNS where UAV ``a`` holds its spares: its view less ``spare_margin``."""
+        hx, hy, disc = self.cameras[a].footprint(float(self.sim.world.uavs.z[a]))
+        m = TAG_MARGIN + self.spare_margin
+        self.sons.hold_box[self.unodes[a]] = (max(hx - m, 0.0), max(hy - m, 0.0),
+                                              max(disc - m, 0.0))
 
     def _follow_branch(self, a: int) -> None:
         """A UAV that holds a branch of the gene flies at that branch's altitude, the brain

@@ -189,6 +189,32 @@ def test_congestion_backoff_off_recruits_every_tick_even_when_backed_up():
     assert len(_recruits_to(net, "r0")) == 3
 
 
+@pytest.mark.parametrize("box, held", [(None, (-1.0, 0.2)), ((0.9, 0.6, 0.75), (-0.7321, 0.1627))])
+def test_a_spare_found_at_the_edge_of_view_is_held_inside_it(box, held):
+    from commsim.topologies.sons.nodes import Child
+
+    s = SoNS(FakeNet(), ["u0"], ["r0"], original_gene())
+    if box is not None:  # clamped to x = -0.9, then pulled onto the 0.75 m disc
+        s.hold_box["u0"] = box
+    s.uav["u0"].children["r0"] = Child(ROBOT, pose=(-1.0, 0.2, 0.0))  # no slot: a spare
+    assert s.target_of("u0", "r0") == pytest.approx(held, abs=1e-4)
+    s.uav["u0"].children["r0"].pose = (0.0, 0.0, 0.0)
+    assert s.target_of("u0", "r0") == pytest.approx(held, abs=1e-4)  # where it was first held
+
+
+def test_uavs_hold_spares_inside_their_view_only_beyond_the_study_field():
+    study = Simulation(scenario(max_ticks=1))
+    assert study.approach.sons.hold_box == {}  # the study's field: where found, as before
+    big = Simulation(scenario(robots=32, field_width=8.0, field_height=8.0, obstacles=400,
+                              max_ticks=1))
+    boxes = big.approach.sons.hold_box
+    assert set(boxes) == set(big.approach.sons.uav)
+    assert all(0 < hx and 0 < hy and 0 < d for hx, hy, d in boxes.values())
+    off = Simulation(scenario(robots=32, field_width=8.0, field_height=8.0, obstacles=400,
+                              max_ticks=1, options={"spare_margin": 0.0}))
+    assert off.approach.sons.hold_box == {}
+
+
 # ---------------------------------------------------------------- protocol in a run
 def check_every_tick(sim):
     sim.observers.append(lambda s: s.approach.sons.check_invariants())

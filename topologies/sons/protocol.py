@@ -115,6 +115,10 @@ class SoNS(LinksMixin, ElectionMixin, PoseMixin, SlotsMixin, RebalanceMixin):
         such a UAV keeps an unseen robot child that cannot have left its view
         (:meth:`~.pose.PoseMixin.hidden`); UAVs not listed give it up after
         ``LOST_TICKS`` ticks."""
+        self.hold_box: dict[str, tuple[float, float, float]] = {}
+        """UAV -> half extents (body x, body y) and disc radius (m) of where it holds a
+        spare robot child (:meth:`~.slots.SlotsMixin.target_of`); UAVs not listed hold a
+        spare where they first found it spare."""
         self.recruit_reach = dict(recruit_reach or {})
         """UAV -> how far (m) from its own place and its free UAV branches it recruits
         robots (UAVs not listed recruit every robot they see)."""

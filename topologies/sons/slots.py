@@ -13,7 +13,8 @@ import math
 from ..gene import ROBOT, UAV, Branch
 from .nodes import UavNode
 
-__all__ = ["ADOPT_REACH", "ASSEMBLED_REACH", "SWAP_CONTACT", "SWAP_GAIN", "SlotsMixin"]
+__all__ = ["ADOPT_REACH", "ASSEMBLED_REACH", "SWAP_CONTACT", "SWAP_GAIN", "SlotsMixin",
+           "inside_view"]
 
 ADOPT_REACH = 0.75
 """A parent adopts the robot slots of an empty UAV branch within this across-track reach
@@ -35,6 +36,45 @@ _SWAP_CONTACT2 = SWAP_CONTACT * SWAP_CONTACT
 
 def _d2(a, b) -> float:
     return (a[0] - b[0]) ** 2 + (a[1] - b[1]) ** 2
+
+
+def inside_view(x: float, y: float,
+                box: tuple[float, float, float] | None) -> tuple[float, float]:
+    """Body-frame point (x, y) moved into a camera's view: clamped into its rectangle,
+    then pulled towards the centre onto its disc.
+
+    The view is a rectangle (half extents along body x and y) cut by a disc, both centred
+    on the UAV, as :meth:`commsim.physics.camera.Camera.footprint` gives it.
+
+    Parameters
+    ----------
+    x, y : float
+        A point in the UAV's body frame (m).
+    box : tuple of float or None
+        Half extent along x, half extent along y and disc radius (m); None: no limit.
+
+    Returns
+    -------
+    tuple of float
+        (x, y) itself when it is inside, else a point on the view's edge.
+
+    Examples
+    --------
+    >>> inside_view(0.2, 0.1, (0.9, 0.6, 0.75))
+    (0.2, 0.1)
+    >>> inside_view(-1.0, 0.0, (0.9, 0.6, 0.75))
+    (-0.75, 0.0)
+    >>> inside_view(0.1, 5.0, None)
+    (0.1, 5.0)
+    """
+    if box is None:
+        return x, y
+    hx, hy, disc = box
+    x, y = min(max(x, -hx), hx), min(max(y, -hy), hy)
+    r = math.hypot(x, y)
+    if r > disc:  # towards the centre: stays inside the rectangle
+        x, y = x * disc / r, y * disc / r
+    return x, y
 
 
 class SlotsMixin:
@@ -131,7 +171,7 @@ class SlotsMixin:
             return to.pose[0], to.pose[1]  # a relay: under the child, which passes one on
         if ch.handoff is None:  # a spare keeps its place in the formation
             if ch.hold is None:
-                ch.hold = ch.pose[0], ch.pose[1]
+                ch.hold = inside_view(ch.pose[0], ch.pose[1], self.hold_box.get(u))
             return ch.hold
         return None
 
