@@ -187,7 +187,7 @@ class HybridFormation(Approach):
                                      "where it was found, which can be the edge, where the "
                                      "robot drops out of view; default: 0 on the study's "
                                      "4 m field, 0.25 on larger fields)", kind=float,
-                               minimum=0.0, source="fix"),
+                               minimum=0.0),
         "assembly_wait": Option(None, "ticks the brain may wait after the initialisation "
                                       "until every slot of its tree is filled (0: it leaves "
                                       "at tick 1000, as the original's fixed initialisation; "
