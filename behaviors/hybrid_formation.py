@@ -335,16 +335,12 @@ class HybridFormation(Approach):
         keep = self.opts["keep_hidden"]
         self.keep_hidden = sim.scenario.field_width > STUDY_FIELD if keep is None else keep
         """Whether UAVs keep unseen robot children that must still be in their view."""
-        if self.keep_hidden:
-            for a in range(self.m):
-                self._set_hidden_view(a)
         margin = self.opts["spare_margin"]
         self.spare_margin = (SPARE_MARGIN if sim.scenario.field_width > STUDY_FIELD else 0.0) \
             if margin is None else margin
         """How far inside its view a UAV holds a spare (m; 0: where it was found)."""
-        if self.spare_margin > 0:
-            for a in range(self.m):
-                self._set_hold_box(a)
+        for a in range(self.m):
+            self._set_views(a)
         wait = self.opts["assembly_wait"]
         if wait is None:
             wait = assembly_wait(self.width) if sim.scenario.field_width > STUDY_FIELD else 0
@@ -371,27 +367,27 @@ class HybridFormation(Approach):
         self.low[a] = not high
         self.high_uavs = np.flatnonzero(~self.low)
         node = self.unodes[a]
-        if getattr(self, "keep_hidden", False):
-            self._set_hidden_view(a)
-        if getattr(self, "spare_margin", 0.0) > 0:
-            self._set_hold_box(a)
+        self._set_views(a)
         if high:
             self.sons.recruit_reach[node] = LOW_REACH
         else:
             self.sons.recruit_reach.pop(node, None)
 
-    def _set_hidden_view(self, a: int) -> None:
-        """Tell the SoNS where UAV ``a`` sees a whole tag (its footprint less the tag's
-        half diagonal), so that it keeps robot children hidden inside it."""
+    def _set_views(self, a: int) -> None:
+        """Tell the SoNS what UAV ``a``'s footprint means to it: where it sees a whole tag,
+        so that it keeps robot children hidden inside it (``keep_hidden``), and where it
+        holds its spares, that less ``spare_margin``. Nothing before both are known (the
+        cameras are set in :meth:`place`) or when neither option is on."""
+        keep, margin = getattr(self, "keep_hidden", False), getattr(self, "spare_margin", 0.0)
+        if not keep and margin <= 0:
+            return
         hx, hy, disc = self.cameras[a].footprint(float(self.sim.world.uavs.z[a]))
-        self.sons.view[self.unodes[a]] = (hx - TAG_MARGIN, hy - TAG_MARGIN, disc)
-
-    def _set_hold_box(self, a: int) -> None:
-        """Tell the SoNS where UAV ``a`` holds its spares: its view less ``spare_margin``."""
-        hx, hy, disc = self.cameras[a].footprint(float(self.sim.world.uavs.z[a]))
-        m = TAG_MARGIN + self.spare_margin
-        self.sons.hold_box[self.unodes[a]] = (max(hx - m, 0.0), max(hy - m, 0.0),
-                                              max(disc - m, 0.0))
+        node = self.unodes[a]
+        if keep:
+            self.sons.view[node] = (hx - TAG_MARGIN, hy - TAG_MARGIN, disc)
+        if margin > 0:
+            m = TAG_MARGIN + margin
+            self.sons.hold_box[node] = (max(hx - m, 0.0), max(hy - m, 0.0), max(disc - m, 0.0))
 
     def _follow_branch(self, a: int) -> None:
         """A UAV that holds a branch of the gene flies at that branch's altitude, the brain
