@@ -104,8 +104,8 @@ from .placement import scatter
 from .rules import RandomWalkRules
 
 __all__ = ["CHILD_START_DY", "FIXED_END_STEP", "JOIN_RADIUS", "MIN_OBSTACLE", "MIN_ROBOT",
-           "ORIGINAL_UAV_XY", "SHAPES", "STAMP_KEEP", "START_BAND", "TAG_MARGIN", "UAV_SPEED",
-           "UAV_YAW", "UAV_Z", "HybridFormation"]
+           "ORIGINAL_UAV_XY", "SHAPES", "SHORT_HOLD", "STAMP_KEEP", "START_BAND", "TAG_MARGIN",
+           "UAV_SPEED", "UAV_YAW", "UAV_Z", "HybridFormation"]
 
 UAV_Z = 0.3
 """Body altitude of the hybrid UAVs (reference 5.3.1)."""
@@ -131,6 +131,10 @@ cell of it in the warm-up (every UAV starts on its own branch; a derived choice)
 TAG_MARGIN = 0.014
 """Half the diagonal of a robot's 2 cm tag (m): a tag is seen whole only this far inside
 the footprint's edges (reference 5.0)."""
+SHORT_HOLD = 50
+"""Ticks (2 s) a brain whose tree is short of robots waits with every robot it holds in
+place and none on its way before it leaves the start anyway (a choice): long enough for a
+robot that just dropped out of one view to be seen and recruited again."""
 SPARE_MARGIN = 0.25
 """How far inside its view (m, one cell) a UAV holds a spare robot child on fields larger
 than the study's (option ``spare_margin``; a derived choice)."""
@@ -349,6 +353,8 @@ class HybridFormation(Approach):
         self.sons.report_assembly = wait > 0  # nobody asks otherwise
         self.left_at: int | None = None
         """Tick the line left the start (the first tick of travel)."""
+        self.short_since: dict[int, int] = {}
+        """Brain UAV index -> first tick of its current run of "assembled, short of robots"."""
         if not self.tall:
             return Installation(self.sons)
         # the tree's links span up to half the line: every node's radio spans the field
@@ -540,12 +546,20 @@ class HybridFormation(Approach):
         The original's fixed 1000-tick initialisation assembles its 8 robots well in time;
         at scale spares may still be metres from their slots, and a robot that has to
         reach a slot moving at its own average speed falls behind for good (derived).
+        A tree short of robots (a slot free, no spare left to fill it) leaves once it has
+        stayed so for :data:`SHORT_HOLD` ticks: the robot it lacks is in the random walk,
+        outside every view, and waiting for it is a gamble the start bound would lose.
         """
-        node = self.unodes[a]
-        if (tick < self.wait_until and self.sons.uav[node].parent is None
-                and not self.sons.assembled(node)):
-            sweep.postpone(tick)
-            return
+        node, sons = self.unodes[a], self.sons
+        if tick < self.wait_until and sons.uav[node].parent is None:
+            if not sons.assembled(node):
+                self.short_since.pop(a, None)
+                sweep.postpone(tick)
+                return
+            if (sons.short_of_robots(node)
+                    and tick - self.short_since.setdefault(a, tick) < SHORT_HOLD):
+                sweep.postpone(tick)
+                return
         self.left_at = tick
         self.sons.report_assembly = False  # the question is answered for good
 

@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 
+from commsim import Scenario
 from commsim.behaviors.formation.brain import (
     FRONT_WINDOW_HYBRID,
     REAR_WINDOW_HYBRID,
@@ -15,6 +16,8 @@ from commsim.behaviors.formation.brain import (
 )
 from commsim.behaviors.formation.reflection import FormationBoundary
 from commsim.behaviors.formation.slots import detour
+from commsim.behaviors.hybrid_formation import SHORT_HOLD
+from commsim.engine.simulation import Simulation
 from commsim.topologies.caterpillar import caterpillar_gene, line_gene
 from commsim.topologies.gene import ROBOT, UAV
 from commsim.topologies.sons.nodes import LOST_TICKS, Child
@@ -53,7 +56,9 @@ def test_a_tree_is_assembled_when_every_slot_is_held_by_a_robot_in_it():
     assert len(keys) == 4
     holding(s, "u0", {f"r{k}": (key, (*slot_xy(s, "u0", key), 0.0))
                       for k, key in enumerate(keys[:3])})
-    assert not s.assembled("u0")  # a slot is free
+    holding(s, "u0", {"r3": (None, (0.0, 0.0, 0.0))})
+    assert not s.assembled("u0")  # a slot is free and a spare could fill it
+    del s.uav["u0"].children["r3"]
     x, y = slot_xy(s, "u0", keys[3])
     holding(s, "u0", {"r3": (keys[3], (x - 2 * ASSEMBLED_REACH, y, 0.0))})
     assert not s.assembled("u0")  # held, but the robot is not there yet
@@ -76,6 +81,34 @@ def test_a_tree_is_not_assembled_while_a_branch_is_empty_or_a_child_says_so():
     assert s.assembled("u0")
     st.children["u2"].complete = False  # its last report: something below it is missing
     assert not s.assembled("u0")
+
+
+def test_a_tree_short_of_robots_is_assembled_once_no_robot_can_fill_its_free_slots():
+    s = SoNS(FakeNet(), ["u0", "u1"], [f"r{k}" for k in range(8)], line_gene(8))
+    slots = s.slots("u0")
+    st = s.uav["u0"]
+    own = [k for k in slots if k[0] == "R"]
+    holding(s, "u0", {f"r{k}": (key, (*slots[key][1], 0.0)) for k, key in enumerate(own[1:])})
+    for v, key in zip(("u1", "u2"), [k for k in slots if k[0] == "U"], strict=True):
+        st.children[v] = Child(UAV, key=key, complete=True)
+        st.holder[key] = v
+        st.rev += 1
+    assert s.short_of_robots("u0")  # one own slot free, and no robot to fill it
+    assert s.assembled("u0")
+    holding(s, "u0", {"r7": (None, (0.5, 0.0, 0.0))})
+    st.children["r7"].handoff = "u1"  # on its way to the child UAV's slot
+    assert not s.assembled("u0")
+    st.children["r7"].handoff = None  # a spare of its own: it should take the free slot
+    assert not s.assembled("u0")
+    del st.children["r7"]
+    st.children["u1"].spare = 1  # a spare below it: it should be asked up
+    assert not s.assembled("u0")
+    st.children["u1"].spare = 0
+    holding(s, "u0", {"r0": (own[0], (*slots[own[0]][1], 0.0))})
+    st.children["u1"].need = [(0.0, 0.25)]  # the child UAV is the one short of a robot
+    assert s.short_of_robots("u0") and s.assembled("u0")
+    st.children["u1"].need = []
+    assert not s.short_of_robots("u0") and s.assembled("u0")
 
 
 def test_the_report_carries_the_assembled_flag_and_the_parent_reads_it():
@@ -288,3 +321,47 @@ def test_a_robot_far_along_the_line_passes_behind_it():
     # travelling south: behind is +x
     assert detour((0.1, 1.0), (0.0, -1.0), -0.125, 0.125, -1) == (0.375, -1.0)
     assert detour((0.1, 0.1), (0.0, -0.1), -0.125, 0.125, 1) == (0.0, -0.1)
+
+
+# ------------------------------------------------------------------ leaving the start
+class CountingSweep:
+    def __init__(self):
+        self.held = []
+
+    def postpone(self, tick):
+        self.held.append(tick)
+
+
+def test_a_brain_short_of_robots_leaves_once_it_has_stayed_so_for_the_hold():
+    sim = Simulation(Scenario(approach="hybrid_formation", robots=32, obstacles=0, seed=1,
+                              field_width=8.0, field_height=8.0, max_ticks=1))
+    app = sim.approach
+    state = {"assembled": False, "short": True}
+    app.sons.assembled = lambda u: state["assembled"]
+    app.sons.short_of_robots = lambda u: state["short"]
+    sweep, t0 = CountingSweep(), app.warmup_ticks
+    app._hold_start(0, sweep, t0)
+    assert sweep.held == [t0] and app.left_at is None  # not assembled: it waits
+    state["assembled"] = True
+    for t in range(t0 + 1, t0 + 1 + SHORT_HOLD):
+        app._hold_start(0, sweep, t)
+    assert app.left_at is None and len(sweep.held) == 1 + SHORT_HOLD
+    state["assembled"] = False  # a robot turned up on its way: the run starts again
+    app._hold_start(0, sweep, t0 + 1 + SHORT_HOLD)
+    state["assembled"] = True
+    for t in range(t0 + 2 + SHORT_HOLD, t0 + 2 + 2 * SHORT_HOLD):
+        app._hold_start(0, sweep, t)
+    assert app.left_at is None
+    app._hold_start(0, sweep, t0 + 2 + 2 * SHORT_HOLD)
+    assert app.left_at == t0 + 2 + 2 * SHORT_HOLD
+
+
+def test_a_full_tree_leaves_the_start_at_once():
+    sim = Simulation(Scenario(approach="hybrid_formation", robots=32, obstacles=0, seed=1,
+                              field_width=8.0, field_height=8.0, max_ticks=1))
+    app = sim.approach
+    app.sons.assembled = lambda u: True
+    app.sons.short_of_robots = lambda u: False
+    sweep = CountingSweep()
+    app._hold_start(0, sweep, app.warmup_ticks)
+    assert sweep.held == [] and app.left_at == app.warmup_ticks

@@ -283,13 +283,18 @@ class SlotsMixin:
         return sum(1 for k, (kd, _) in self.slots(u).items() if kd == ROBOT and k not in st.holder)
 
     def assembled(self, u: str) -> bool:
-        """Whether ``u``'s sub-tree holds its whole gene: every robot slot and UAV branch
-        of ``u`` has its child, and every UAV child reported its own sub-tree assembled.
+        """Whether ``u``'s sub-tree is as assembled as its robots allow: every robot it
+        holds is in its slot, no robot is on its way, every UAV branch has its child and
+        every UAV child reported its own sub-tree assembled; a robot slot may stay free
+        only when the sub-tree has no spare robot left to fill it.
 
         A brain leaves the start only when this holds (or its wait is over): robots that
         are still on their way when the line leaves follow a target that moves as fast as
         they do, and may never reach it. A robot holds its slot once it is within
-        :data:`ASSEMBLED_REACH` of it (as last seen).
+        :data:`ASSEMBLED_REACH` of it (as last seen). A slot that no robot of the tree can
+        fill (the robot for it is outside every view, in the random walk) does not keep
+        the line at the start: nothing the tree does fills it (a choice for sizes beyond
+        the study's, where the wait exists at all; see :meth:`short_of_robots`).
 
         Parameters
         ----------
@@ -299,21 +304,47 @@ class SlotsMixin:
         Returns
         -------
         bool
-            False while a slot is free or its robot is further than
-            :data:`ASSEMBLED_REACH` from it, a UAV branch is empty or a UAV child's last
-            report said its sub-tree was not assembled.
+            False while a held robot is further than :data:`ASSEMBLED_REACH` from its
+            slot, a robot is handed on to another UAV, a UAV branch is empty, a UAV
+            child's last report said its sub-tree was not assembled, or a robot slot of
+            the sub-tree is free while the sub-tree has a spare robot.
         """
         st = self.uav[u]
-        if self.free_robot_slots(u) or self._free_uav_branches(u) > 0:
+        if self._free_uav_branches(u) > 0:
             return False
         slots = self.slots(u)
+        short = self.short_of_robots(u)
         r2 = ASSEMBLED_REACH * ASSEMBLED_REACH
+        spare = 0
         for ch in st.children.values():
             if ch.kind == UAV:
                 if not ch.complete:
                     return False
+                spare += ch.spare
             elif ch.key is not None:
                 tx, ty = slots[ch.key][1]
                 if (ch.pose[0] - tx) ** 2 + (ch.pose[1] - ty) ** 2 > r2:
                     return False  # held, but not there yet
-        return True
+            elif ch.handoff is not None:
+                return False  # on its way to another UAV's slot
+            else:
+                spare += 1
+        return not (short and spare)
+
+    def short_of_robots(self, u: str) -> bool:
+        """Whether a robot slot of ``u``'s sub-tree is free: one of its own, or one a UAV
+        child reported as unfilled.
+
+        Parameters
+        ----------
+        u : str
+            A UAV id.
+
+        Returns
+        -------
+        bool
+            True while :meth:`free_robot_slots` is positive or a UAV child's last report
+            named an unfilled slot.
+        """
+        return self.free_robot_slots(u) > 0 or any(
+            ch.kind == UAV and ch.need for ch in self.uav[u].children.values())
