@@ -180,6 +180,35 @@ def test_a_backed_up_uav_recruits_a_robot_the_tick_it_comes_within_reach():
     assert len(_recruits_to(net, "r0")) == 1
 
 
+def test_a_high_uav_recruits_a_robot_handed_on_to_it_wherever_it_sees_it():
+    # without "incoming" a UAV with a reach waits until the robot is within reach of the
+    # slot; the robot, driven there by another UAV, may leave that UAV's view first
+    net = FakeNet()
+    s = SoNS(net, ["u0"], ["r0", "r1"], original_gene())
+    s.recruit_reach["u0"] = 0.3
+    far = {"u0": {"r0": (0.0, 5.0, 0.0), "r1": (0.0, -5.0, 0.0)}}
+    s.sense(1, far)
+    s.uav_step("u0", [])
+    assert _recruits_to(net, "r0") == []
+    s.sense(2, far)
+    s.uav_step("u0", [Msg("u1", "incoming", "r0")])
+    assert len(_recruits_to(net, "r0")) == 1 and _recruits_to(net, "r1") == []
+    s.sense(3, far)
+    s.uav_step("u0", [Msg("r0", "deny", ("u1", "u1"))])  # not handed on to it after all
+    assert len(_recruits_to(net, "r0")) == 1
+
+
+def test_handing_a_robot_on_tells_only_a_uav_with_a_reach():
+    net = FakeNet()
+    s = SoNS(net, ["u0", "u1", "u2"], ["r0"], original_gene())
+    s.recruit_reach["u1"] = 0.3
+    s._hand_on("u0", "r0", "u1")
+    s._hand_on("u0", "r0", "u2")
+    assert [m for m in net.sent if m[2] in ("assign", "incoming")] == [
+        ("u0", "r0", "assign", "u1"), ("u0", "u1", "incoming", "r0"),
+        ("u0", "r0", "assign", "u2")]
+
+
 def test_congestion_backoff_off_recruits_every_tick_even_when_backed_up():
     net = QueuedNet(["u0"])
     s = SoNS(net, ["u0"], ["r0"], original_gene(), congestion_backoff=False)

@@ -78,6 +78,9 @@ class UavNode:
     """Tick this UAV last asked a child UAV for a spare robot."""
     invited: dict[str, int] = field(default_factory=dict)
     """Former siblings this (new) brain recruited, and when."""
+    incoming: set[str] = field(default_factory=set)
+    """Robots another UAV said it handed on to this one ("incoming"): recruited wherever
+    this UAV sees them, past its recruiting reach, until they ack or deny."""
     kin: dict[str, int] = field(default_factory=dict)
     """Robot -> tick of its last deny naming this UAV's own brain."""
     recruited: dict[str, int] = field(default_factory=dict)

@@ -223,12 +223,14 @@ class SoNS(LinksMixin, ElectionMixin, PoseMixin, SlotsMixin, RebalanceMixin):
                 heard = True
             k = m.kind
             if k == "ack":
+                st.incoming.discard(m.sender)
                 if m.sender not in st.children and m.sender != st.parent:
                     st.children[m.sender] = Child(UAV if m.sender[0] == "u" else ROBOT)
                     if m.sender[0] == "r":
                         self._send(u, m.sender, "brain", st.brain)
             elif k == "deny":
                 denies.append(m)
+                st.incoming.discard(m.sender)  # not handed on to me (any more)
                 if m.payload[1] == st.brain:
                     st.kin[m.sender] = self.tick  # a robot of my own tree
             elif k == "invite":
@@ -251,6 +253,9 @@ class SoNS(LinksMixin, ElectionMixin, PoseMixin, SlotsMixin, RebalanceMixin):
             elif k == "assign":
                 if m.sender == st.parent:
                     self._hand_up(u, m.payload)
+            elif k == "incoming":
+                st.incoming.add(m.payload)
+                st.kin.pop(m.payload, None)  # its last deny is out of date
         return heard, denies, recruits, reports
 
     def _report(self, u: str) -> tuple:
@@ -305,7 +310,13 @@ class SoNS(LinksMixin, ElectionMixin, PoseMixin, SlotsMixin, RebalanceMixin):
             targets = [r for r in targets if last.get(r, never) <= quiet]
         reach = self.recruit_reach.get(u)
         if reach is not None and targets:
-            targets = self._within_reach(u, targets, reach)
+            incoming = st.incoming
+            if incoming:  # robots handed on to it are recruited wherever they are seen
+                near = set(self._within_reach(u, [r for r in targets if r not in incoming],
+                                              reach))
+                targets = [r for r in targets if r in incoming or r in near]
+            else:
+                targets = self._within_reach(u, targets, reach)
         if backed_up:  # marked only when recruited: one out of reach may come into it
             for r in targets:
                 last[r] = self.tick

@@ -3,7 +3,9 @@
 A child UAV reports its unfilled robot slots in every reportForDuty; a parent with a spare
 robot sends it "assign" naming that child and drives it there; the robot then accepts that
 child's recruit and says "assign_bye" to its old parent. A parent short of robots asks a
-child UAV holding a spare to hand it up.
+child UAV holding a spare to hand it up. A UAV that recruits only within a reach (a high
+UAV of the balanced tree) is told "incoming" when a robot is handed on to it, and recruits
+that robot wherever it sees it.
 """
 
 from __future__ import annotations
@@ -123,7 +125,21 @@ class RebalanceMixin:
                 self._ask_child(u, relay, slot)
         st.children[best].handoff, st.children[best].point = st.parent, point
         st.children[best].hold = None
-        self._send(u, best, "assign", st.parent)
+        self._hand_on(u, best, st.parent)
+
+    def _hand_on(self, u: str, c: str, v: str) -> None:
+        """``u`` hands its robot ``c`` on to UAV ``v``: "assign" to the robot, and
+        "incoming" to ``v`` if ``v`` recruits only within a reach.
+
+        Without the word, such a UAV recruits the robot only once it is within that reach
+        of the slot it is meant for, and the robot, driven there by ``u``, may leave
+        ``u``'s view first: a high UAV's need lies metres beyond the view of the brain
+        that drives the robot, a brain's need tens of metres beyond the child that hands
+        it up (new; a scaling choice, docs/model.md).
+        """
+        self._send(u, c, "assign", v)
+        if v in self.recruit_reach:
+            self._send(u, v, "incoming", c)
 
     def _ask_child(self, u: str, v: str, point: tuple[float, float]) -> None:
         """Ask child UAV ``v`` to hand a robot up to ``point`` (``u``'s body frame)."""
@@ -225,7 +241,7 @@ class RebalanceMixin:
             taken_c.add(c)
             taken_n.add((v, i))
             kids[c].handoff, kids[c].hold, kids[c].point = v, None, kids[v].need[i]
-            self._send(u, c, "assign", v)
+            self._hand_on(u, c, v)
         free = [c for c in free if c not in taken_c]
         for v in relays:
             if not free:
@@ -238,7 +254,7 @@ class RebalanceMixin:
             self._release_slot(st, best)
             free = [c for c in free if c != best]
             kids[best].handoff, kids[best].hold, kids[best].point = v, None, None
-            self._send(u, best, "assign", v)
+            self._hand_on(u, best, v)
 
     def _match(self, u: str, robots: list[str], to, needs) -> None:
         """Keep each of ``robots`` (handed to child UAV ``to``) pointed at one of its needs
