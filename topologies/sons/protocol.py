@@ -12,7 +12,9 @@ Recruitment
     order, UAVs step in creation order, so u0 wins what it sees) and "deny"s the others
     with its parent and brain ids. A root UAV that gets a deny naming a brain it may join
     sends "reportForDuty" (its sightings) to that robot's parent; the parent recruits it
-    if they share a seen robot and it has a free UAV branch; the UAV acks.
+    if they share a seen robot and it has a free UAV branch; the UAV acks. A UAV with a
+    recruiting reach (a balanced tree's high UAV) recruits only the robots within it, and
+    those another UAV announced as handed on to it ("incoming", :mod:`.rebalance`).
 Brain
     Each UAV sends its UAV children "brain": the brain id and the heirs (the brain's UAV
     children in creation order), on change and every ``BRAIN_REFRESH`` ticks.
