@@ -55,6 +55,16 @@ def scenario(approach: str, robots: int, seed: int, options: dict | None = None)
                     field_width=side, field_height=side, options=options or {})
 
 
+def _peek_target(sons, u: str, r: str):
+    """``sons.target_of(u, r)`` without its side effect: a spare's hold is fixed the first
+    time its target is asked for, so a probe that asked first would move it (the traced
+    run would differ from the unprobed one). A spare not yet held has no target here."""
+    ch = sons.uav[u].children[r]
+    if ch.key is None and ch.handoff is None and ch.hold is None:
+        return None
+    return sons.target_of(u, r)
+
+
 def _depths(sons) -> dict[str, int]:
     """UAV -> hop depth below its root (0 for a root)."""
     out = {}
@@ -152,7 +162,7 @@ class HybridProbe:
                   and bx * bx + by * by <= self.disc ** 2)
         ch = sons.uav[parent].children.get(r)
         key = ch.key if ch is not None else None
-        target = sons.target_of(parent, r) if ch is not None else None
+        target = _peek_target(sons, parent, r) if ch is not None else None
         slot_d = math.hypot(target[0] - bx, target[1] - by) if target is not None else None
         return {"robot": r, "tick": sim.tick, "step": sim.tick - self.app.warmup_ticks,
                 "x": round(rx, 3), "y": round(ry, 3), "parent": parent,
