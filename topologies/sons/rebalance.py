@@ -138,7 +138,7 @@ class RebalanceMixin:
         it up (new; a scaling choice, docs/model.md).
         """
         self._send(u, c, "assign", v)
-        if v in self.recruit_reach:
+        if self.sees_far(v):
             self._send(u, v, "incoming", c)
 
     def _ask_child(self, u: str, v: str, point: tuple[float, float]) -> None:

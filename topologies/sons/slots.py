@@ -313,7 +313,6 @@ class SlotsMixin:
         if self._free_uav_branches(u) > 0:
             return False
         slots = self.slots(u)
-        short = self.short_of_robots(u)
         r2 = ASSEMBLED_REACH * ASSEMBLED_REACH
         spare = 0
         for ch in st.children.values():
@@ -329,7 +328,7 @@ class SlotsMixin:
                 return False  # on its way to another UAV's slot
             else:
                 spare += 1
-        return not (short and spare)
+        return not spare or not self.short_of_robots(u)
 
     def short_of_robots(self, u: str) -> bool:
         """Whether a robot slot of ``u``'s sub-tree is free: one of its own, or one a UAV
