@@ -51,7 +51,13 @@ from .formation.drive import (
 )
 from .formation.meter import SAMPLE_EVERY, HierarchyMeter
 from .formation.reflection import SOUTH_EXIT, FormationBoundary, south_exit_every_pass
-from .formation.robot import FormationRules, parse_orders, prox_rows
+from .formation.robot import (
+    TURN_THROUGH_CONTACT_HELP,
+    FormationRules,
+    parse_orders,
+    prox_rows,
+    turns_through_contact,
+)
 from .formation.slots import (
     CENTRALIZED_SLOTS_PX_8,
     SLOT_SPACING,
@@ -161,6 +167,7 @@ class CentralizedFormation(Approach):
         "nudge_interrupts_turn": Option(False, "a lane-keeping nudge interrupts the robot's "
                                                "target-behind turn (the model before the "
                                                "formations were scaled)"),
+        "turn_through_contact": Option(None, TURN_THROUGH_CONTACT_HELP, kind=bool),
         "fallback_random_walk": Option(True, "robots that lose the hub walk at random (False: "
                                              "they stop, as in the original)",
                                        source="original"),
@@ -250,8 +257,10 @@ class CentralizedFormation(Approach):
             every_southward_pass=south_exit_every_pass(self.opts["south_exit"],
                                                        self.sim.scenario.field_width))
         rng = sim.rngs["behaviour"]
-        self.rules = FormationRules(n, rng,
-                                    nudge_interrupts_turn=self.opts["nudge_interrupts_turn"])
+        self.rules = FormationRules(
+            n, rng, nudge_interrupts_turn=self.opts["nudge_interrupts_turn"],
+            turn_through_contact=turns_through_contact(self.opts["turn_through_contact"],
+                                                       sim.scenario.field_width))
         self.rw = RandomWalkRules(n, rng)
         # hub state
         self.hub_alive = True

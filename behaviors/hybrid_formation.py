@@ -92,7 +92,14 @@ from .formation.drive import (
 )
 from .formation.meter import SAMPLE_EVERY, HierarchyMeter
 from .formation.reflection import SOUTH_EXIT, FormationBoundary, south_exit_every_pass
-from .formation.robot import DRIVE_DECAY, FormationRules, parse_orders, prox_rows
+from .formation.robot import (
+    DRIVE_DECAY,
+    TURN_THROUGH_CONTACT_HELP,
+    FormationRules,
+    parse_orders,
+    prox_rows,
+    turns_through_contact,
+)
 from .formation.slots import (
     SLOT_SPACING,
     detour,
@@ -160,6 +167,7 @@ class HybridFormation(Approach):
         "nudge_interrupts_turn": Option(False, "a lane-keeping nudge interrupts the robot's "
                                                "target-behind turn (the model before the "
                                                "formations were scaled)"),
+        "turn_through_contact": Option(None, TURN_THROUGH_CONTACT_HELP, kind=bool),
         "fix_traffic_rule_south": Option(False, "child UAVs keep the robot traffic rule on the "
                                                 "southward pass", source="fix"),
         "generated_gene": Option(False, "the derived line gene even for the study's 8 robots "
@@ -309,8 +317,10 @@ class HybridFormation(Approach):
             every_southward_pass=south_exit_every_pass(self.opts["south_exit"],
                                                        self.sim.scenario.field_width))
         rng = sim.rngs["behaviour"]
-        self.rules = FormationRules(self.n, rng,
-                                    nudge_interrupts_turn=self.opts["nudge_interrupts_turn"])
+        self.rules = FormationRules(
+            self.n, rng, nudge_interrupts_turn=self.opts["nudge_interrupts_turn"],
+            turn_through_contact=turns_through_contact(self.opts["turn_through_contact"],
+                                                       sim.scenario.field_width))
         self.rw = RandomWalkRules(self.n, rng)
         self.connected = [False] * self.n
         self.meter = HierarchyMeter()

@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 
+from commsim import Scenario
 from commsim.behaviors.formation.brain import (
     FRONT_WINDOW_CENTRALIZED,
     REAR_WINDOW_CENTRALIZED,
@@ -20,6 +21,7 @@ from commsim.behaviors.formation.drive import SlotDriver
 from commsim.behaviors.formation.reflection import FormationBoundary
 from commsim.behaviors.formation.robot import (
     AVOID2_WHEELS,
+    NORMAL_WHEELS,
     FormationRules,
     Orders,
     parse_orders,
@@ -37,6 +39,7 @@ from commsim.behaviors.formation.slots import (
     slot_world,
     start_box,
 )
+from commsim.engine.simulation import Simulation
 from commsim.network.network import Message
 from commsim.physics.camera import HIGH_CAMERA
 from commsim.physics.field import Field
@@ -266,6 +269,43 @@ def test_target_behind_turn_sequence():
     r.flag_turn[0] = 1
     r.turn_start[0] = -10 ** 9
     assert r.command(0, 3000, prox(), behind) == (10.0, -3.0)
+
+
+@pytest.mark.parametrize("through", [False, True])
+def test_turn_through_contact(through):
+    """A robot beside another (sensor 4) turning to a target behind it: the original's
+    rule drives it on round the other (arc left), the option lets it finish its spin."""
+    r = FormationRules(1, np.random.default_rng(0), turn_through_contact=through)
+    behind, side = Orders(drive=(-1.0, 0.0)), prox(4)
+    got = [r.command(0, 2000 + t, side, behind) for t in range(7)]
+    if through:
+        assert got == [(-3.0, 10.0)] + [(-10.0, 10.0)] * 6
+    else:
+        assert got == [NORMAL_WHEELS["s4_wrap"]] * 7  # the obstacle rule every tick
+    # the turn over and the target ahead, the obstacle rules override again either way
+    assert r.command(0, 2010, side, Orders(drive=(1.0, 0.0))) == NORMAL_WHEELS["s4_wrap"]
+    # the traffic rule's "avoid" still comes first
+    r.turn_start[0] = 2020
+    assert r.command(0, 2021, prox(12), Orders(drive=(-1.0, 0.0), avoid=True)) == (-10.0, 10.0)
+
+
+def test_turn_through_contact_during_initialisation():
+    r = FormationRules(1, np.random.default_rng(0), turn_through_contact=True)
+    assert r.command(0, 500, prox(10), Orders(drive=(-1.0, 0.0))) == (-40.0, 40.0)
+    off = FormationRules(1, np.random.default_rng(0))
+    assert off.command(0, 500, prox(10), Orders(drive=(-1.0, 0.0))) == NORMAL_WHEELS["s10_wrap"]
+
+
+@pytest.mark.parametrize("approach", ["hybrid_formation", "centralized_formation"])
+def test_turn_through_contact_is_on_beyond_the_study_field(approach):
+    small = Simulation(Scenario(approach=approach, robots=8, seed=1))
+    large = Simulation(Scenario(approach=approach, robots=32, seed=1, obstacles=400,
+                                field_width=8.0, field_height=8.0))
+    forced = Simulation(Scenario(approach=approach, robots=8, seed=1,
+                                 options={"turn_through_contact": True}))
+    assert not small.approach.rules.turn_through_contact
+    assert large.approach.rules.turn_through_contact
+    assert forced.approach.rules.turn_through_contact
 
 
 def test_target_behind_during_initialisation():

@@ -14,6 +14,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from commsim.config.scenario import STUDY_FIELD
+
 from ..rules import STOP
 from .constants import SMALL_N, WARMUP_TICKS
 
@@ -24,7 +26,8 @@ __all__ = [
     "INIT_BEHIND", "MIN_X", "NEAR", "NORMAL_VECTORS", "NORMAL_WHEELS", "NOTHING_NEAR",
     "NUDGE_LEFT",
     "NUDGE_LEFT_HOLD", "NUDGE_RIGHT", "NUDGE_RIGHT_HOLD", "ORDER_FLAGS", "SIDE_HOLD",
-    "FormationRules", "Orders", "parse_orders", "prox_rows", "vns_move",
+    "TURN_THROUGH_CONTACT_HELP", "FormationRules", "Orders", "parse_orders", "prox_rows",
+    "turns_through_contact", "vns_move",
 ]
 
 # VNS move mapping (reference 4.3)
@@ -135,6 +138,40 @@ def _mirror(cmd: tuple[float, float]) -> tuple[float, float]:
     return cmd[1], cmd[0]
 
 
+_INIT_SPINS = (INIT_BEHIND, _mirror(INIT_BEHIND))
+
+TURN_THROUGH_CONTACT_HELP = (
+    "a robot turning round to a target behind it finishes its turn although its front "
+    "half senses something (false: the obstacle rules cut the turn short, as in the "
+    "original; default: false on the study's 4 m field, true on larger fields)")
+"""The help of both formations' option ``turn_through_contact``."""
+
+
+def turns_through_contact(option: bool | None, field_width: float) -> bool:
+    """Whether the formation robots finish their target-behind turns through a contact.
+
+    Parameters
+    ----------
+    option : bool or None
+        The approach's option ``turn_through_contact``; None: by the field.
+    field_width : float
+        The field's width (m).
+
+    Returns
+    -------
+    bool
+        The option when it is set, else whether the field is larger than the study's.
+
+    Examples
+    --------
+    >>> turns_through_contact(None, 4.0), turns_through_contact(None, 32.0)
+    (False, True)
+    >>> turns_through_contact(True, 4.0)
+    True
+    """
+    return field_width > STUDY_FIELD if option is None else option
+
+
 NORMAL_WHEELS = {k: vns_move(*v)[:2] for k, v in NORMAL_VECTORS.items()}
 """The normal-mode rule commands as wheels ((-7, 10), (10, -7), (7, -1), ...)."""
 
@@ -232,13 +269,20 @@ class FormationRules:
         override it) and nudges wait: with them cutting in, a robot whose slot is behind
         it and a little to one side can lock into a cycle of turn, nudge and spin and be
         left behind (docs/model.md, "Formations at any size").
+    turn_through_contact : bool
+        Whether a robot turning round to a target behind it finishes its turn although
+        its front half senses something (new, derived; the default, False, is the
+        original's rule: the obstacle commands override the turn). A turn spins the robot
+        almost on the spot, so it runs into nothing; cut short by a robot beside it, it
+        drives on away from its target (docs/model.md, "Robots locked side by side").
     """
 
     def __init__(self, n: int, rng: np.random.Generator, warmup: int = WARMUP_TICKS,
                  scale: float = CONNECTED_SCALE, clamp: float = CONNECTED_CLAMP,
-                 nudge_interrupts_turn: bool = False):
+                 nudge_interrupts_turn: bool = False, turn_through_contact: bool = False):
         self.rng = rng
         self.nudge_interrupts_turn = nudge_interrupts_turn
+        self.turn_through_contact = turn_through_contact
         self.warmup = warmup
         self.scale, self.clamp = scale, clamp
         never = -10 ** 9
@@ -268,6 +312,35 @@ class FormationRules:
         """
         self.vec[k] = (0.0, 0.0)
         self.turn_start[k] = -10 ** 9
+
+    def turning(self, k: int, tick: int, uav: tuple[float, float]) -> bool:
+        """Whether robot ``k`` is turning round to a target behind it this tick.
+
+        Parameters
+        ----------
+        k : int
+            Robot index.
+        tick : int
+            The current tick.
+        uav : tuple of float
+            This tick's command from :meth:`uav_command`, which starts the turn.
+
+        Returns
+        -------
+        bool
+            True within the 7-tick turn, or while it spins with :data:`INIT_BEHIND`
+            during initialisation.
+
+        Examples
+        --------
+        >>> rules = FormationRules(1, np.random.default_rng(0))
+        >>> uav = rules.uav_command(0, 1500, -1.0, 0.0)
+        >>> rules.turning(0, 1500, uav), rules.turning(0, 1507, (10.0, 10.0))
+        (True, False)
+        >>> rules.turning(0, 900, rules.uav_command(0, 900, -1.0, 0.0))
+        True
+        """
+        return tick - self.turn_start[k] <= BEHIND_SPIN_TICKS or uav in _INIT_SPINS
 
     # -------------------------------------------------------------------- UAV command
     def uav_command(self, k: int, tick: int, x: float, y: float) -> tuple[float, float]:
@@ -449,6 +522,8 @@ class FormationRules:
         if front:
             if orders.avoid and not orders.normal:
                 return AVOID_LEFT if p[11] > 0 else (AVOID_RIGHT if p[1] > 0 else STOP)
+            if self.turn_through_contact and self.turning(k, tick, uav):
+                return uav
             if orders.normal or (not orders.avoid2 and tick >= self.warmup):
                 cmd = self.normal_rules(k, tick, p)
             elif orders.avoid2 and tick > self.warmup:
