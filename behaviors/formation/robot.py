@@ -485,8 +485,9 @@ class FormationRules:
 
         The drive vector (or the last one decayed by :data:`DRIVE_DECAY`) goes through
         :meth:`uav_command`; a front sensor firing hands control to "avoid" or to the
-        obstacle rules of the current mode; otherwise a pending nudge is executed, unless
-        the robot is in a target-behind turn and nudges may not interrupt it.
+        obstacle rules of the current mode (with ``turn_through_contact``, not while the
+        robot is in its target-behind turn); otherwise a pending nudge is executed,
+        unless the robot is in a target-behind turn and nudges may not interrupt it.
 
         Parameters
         ----------
