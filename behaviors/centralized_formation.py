@@ -41,7 +41,7 @@ from .formation.brain import (
     led_lines,
     sweep_for,
 )
-from .formation.constants import LOST_TICKS, SMALL_N, WARMUP_TICKS
+from .formation.constants import LOST_TICKS, SMALL_N, WARMUP_TICKS, on_larger_fields
 from .formation.drive import (
     ADJUST_PX,
     ROBOT_DEADBAND_PX,
@@ -56,7 +56,6 @@ from .formation.robot import (
     FormationRules,
     parse_orders,
     prox_rows,
-    turns_through_contact,
 )
 from .formation.slots import (
     CENTRALIZED_SLOTS_PX_8,
@@ -259,8 +258,8 @@ class CentralizedFormation(Approach):
         rng = sim.rngs["behaviour"]
         self.rules = FormationRules(
             n, rng, nudge_interrupts_turn=self.opts["nudge_interrupts_turn"],
-            turn_through_contact=turns_through_contact(self.opts["turn_through_contact"],
-                                                       sim.scenario.field_width))
+            turn_through_contact=on_larger_fields(self.opts["turn_through_contact"],
+                                                  sim.scenario.field_width))
         self.rw = RandomWalkRules(n, rng)
         # hub state
         self.hub_alive = True

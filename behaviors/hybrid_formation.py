@@ -79,7 +79,7 @@ from .formation.brain import (
     led_lines,
     sweep_for,
 )
-from .formation.constants import SMALL_N, WARMUP_TICKS
+from .formation.constants import SMALL_N, WARMUP_TICKS, on_larger_fields
 from .formation.drive import (
     ADJUST_PX,
     ROBOT_DEADBAND_PX,
@@ -98,7 +98,6 @@ from .formation.robot import (
     FormationRules,
     parse_orders,
     prox_rows,
-    turns_through_contact,
 )
 from .formation.slots import (
     SLOT_SPACING,
@@ -319,8 +318,8 @@ class HybridFormation(Approach):
         rng = sim.rngs["behaviour"]
         self.rules = FormationRules(
             self.n, rng, nudge_interrupts_turn=self.opts["nudge_interrupts_turn"],
-            turn_through_contact=turns_through_contact(self.opts["turn_through_contact"],
-                                                       sim.scenario.field_width))
+            turn_through_contact=on_larger_fields(self.opts["turn_through_contact"],
+                                                  sim.scenario.field_width))
         self.rw = RandomWalkRules(self.n, rng)
         self.connected = [False] * self.n
         self.meter = HierarchyMeter()
@@ -347,7 +346,7 @@ class HybridFormation(Approach):
         """The last slot table seen by :meth:`_ranks_x` and its rank extent."""
         self.fixed = self.opts["fixed_end"] and self._original()
         keep = self.opts["keep_hidden"]
-        self.keep_hidden = sim.scenario.field_width > STUDY_FIELD if keep is None else keep
+        self.keep_hidden = on_larger_fields(keep, sim.scenario.field_width)
         """Whether UAVs keep unseen robot children that must still be in their view."""
         margin = self.opts["spare_margin"]
         self.spare_margin = (SPARE_MARGIN if sim.scenario.field_width > STUDY_FIELD else 0.0) \

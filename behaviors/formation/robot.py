@@ -14,8 +14,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from commsim.config.scenario import STUDY_FIELD
-
 from ..rules import STOP
 from .constants import SMALL_N, WARMUP_TICKS
 
@@ -27,7 +25,7 @@ __all__ = [
     "NUDGE_LEFT",
     "NUDGE_LEFT_HOLD", "NUDGE_RIGHT", "NUDGE_RIGHT_HOLD", "ORDER_FLAGS", "SIDE_HOLD",
     "TURN_THROUGH_CONTACT_HELP", "FormationRules", "Orders", "parse_orders", "prox_rows",
-    "turns_through_contact", "vns_move",
+    "vns_move",
 ]
 
 # VNS move mapping (reference 4.3)
@@ -145,31 +143,6 @@ TURN_THROUGH_CONTACT_HELP = (
     "half senses something (false: the obstacle rules cut the turn short, as in the "
     "original; default: false on the study's 4 m field, true on larger fields)")
 """The help of both formations' option ``turn_through_contact``."""
-
-
-def turns_through_contact(option: bool | None, field_width: float) -> bool:
-    """Whether the formation robots finish their target-behind turns through a contact.
-
-    Parameters
-    ----------
-    option : bool or None
-        The approach's option ``turn_through_contact``; None: by the field.
-    field_width : float
-        The field's width (m).
-
-    Returns
-    -------
-    bool
-        The option when it is set, else whether the field is larger than the study's.
-
-    Examples
-    --------
-    >>> turns_through_contact(None, 4.0), turns_through_contact(None, 32.0)
-    (False, True)
-    >>> turns_through_contact(True, 4.0)
-    True
-    """
-    return field_width > STUDY_FIELD if option is None else option
 
 
 NORMAL_WHEELS = {k: vns_move(*v)[:2] for k, v in NORMAL_VECTORS.items()}
