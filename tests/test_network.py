@@ -223,6 +223,35 @@ def test_overflow_drops_exactly_the_excess_newest_first(n, cap, limit):
     assert kept == list(range(n - excess))
 
 
+@pytest.mark.parametrize("order, first", [("fifo", ["r1", "r2"]), ("uavs_first", ["u2", "u3"])])
+def test_queue_order_decides_who_goes_first(order, first):
+    net = make_net(capacity_msgs=2, queue_order=order)
+    tick(net, 1, [("u0", "r1", "drive"), ("u0", "r2", "drive"), ("u0", "u2", "drive"),
+                  ("u0", "u3", "brain")])
+    got = [[m.receiver for m in msgs] for msgs in tick(net, 2).values()]
+    assert sorted(r for box in got for r in box) == first
+
+
+@pytest.mark.parametrize("order, kept, lost", [("fifo", ["r1", "u1"], "u2"),
+                                                ("uavs_first", ["u1", "u2"], "r1")])
+def test_uavs_first_overtakes_waiting_robot_messages_and_drops_them_first(order, kept, lost):
+    net = make_net(capacity_msgs=1, queue_limit=1, queue_order=order)
+    tick(net, 1, [("u0", "r0", "drive"), ("u0", "r1", "drive")])  # r0 goes, r1 waits
+    tick(net, 2, [("u0", "u1", "brain"), ("u0", "u2", "brain")])  # one goes, one overflows
+    assert net.dropped["queue_overflow"] == 1
+    got = []
+    for t in range(3, 7):
+        got += [m.receiver for msgs in tick(net, t).values() for m in msgs]
+    assert got == kept and lost not in got
+    net.check_accounting()
+
+
+def test_queue_order_unknown_is_refused_with_its_field():
+    from commsim.config.errors import ConfigError
+    with pytest.raises(ConfigError, match=r"network.queue_order: must be one of fifo, uavs_first"):
+        NetworkConfig(queue_order="lifo").validate()
+
+
 @FAST
 @given(st.integers(1, 40), st.integers(1, 12))
 def test_hub_delivers_min_n_c_per_tick(children, cap):
@@ -311,6 +340,7 @@ CONFIGS = st.fixed_dictionaries({
     "capacity_bytes": st.none() | st.integers(8, 64),
     "link_capacity_msgs": st.none() | st.integers(1, 3),
     "queue_limit": st.integers(0, 6),
+    "queue_order": st.sampled_from(["fifo", "uavs_first"]),
 })
 NODES = [f"r{k}" for k in range(4)] + ["u0", "u1"]
 SEND = st.tuples(st.sampled_from(NODES), st.sampled_from(NODES), st.sampled_from("abc"),

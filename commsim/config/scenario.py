@@ -19,12 +19,13 @@ from typing import Any
 from commsim.config.errors import ConfigError
 from commsim.config.limits import check_size
 
-__all__ = ["DEFAULT_WHEEL_FRICTION", "INT_MAX", "LATENCY_KINDS", "LOSS_KINDS", "STUDY_FIELD",
-           "STUDY_ROBOTS", "UAV_ROLES", "Blackout", "Faults", "NetworkChange", "NetworkConfig",
-           "Scenario", "UavFailure", "load_toml", "read_text", "set_dotted"]
+__all__ = ["DEFAULT_WHEEL_FRICTION", "INT_MAX", "LATENCY_KINDS", "LOSS_KINDS", "QUEUE_ORDERS",
+           "STUDY_FIELD", "STUDY_ROBOTS", "UAV_ROLES", "Blackout", "Faults", "NetworkChange",
+           "NetworkConfig", "Scenario", "UavFailure", "load_toml", "read_text", "set_dotted"]
 
 LATENCY_KINDS = ("fixed", "uniform", "exponential")
 LOSS_KINDS = ("bernoulli", "gilbert_elliott")
+QUEUE_ORDERS = ("fifo", "uavs_first")
 UAV_ROLES = ("brain", "inner", "hub", "beacon")
 STUDY_ROBOTS = 8
 STUDY_FIELD = 4.0
@@ -139,6 +140,10 @@ class NetworkConfig:
     """Per directed link capacity in messages per tick (None: unlimited)."""
     queue_limit: int = 1000
     """Length of each node's bounded FIFO send queue; overflow is dropped."""
+    queue_order: str = "fifo"
+    """``fifo``: a send queue transmits in sending order. ``uavs_first``: the messages
+    addressed to UAVs go ahead of those to ground robots (each class in its own sending
+    order), so the drop-tail drops robots' messages first."""
     range_check: bool = True
     """Require the receiver within the sender's radio range at the send tick."""
 
@@ -155,7 +160,7 @@ class NetworkConfig:
         ------
         ConfigError
             Naming ``<path>.<parameter>``: a latency below 1 tick, an unknown
-            ``latency_kind`` or ``loss_kind``, a uniform ``latency_max`` below
+            ``latency_kind``, ``loss_kind`` or ``queue_order``, a uniform ``latency_max`` below
             ``latency``, a negative ``latency_mean``, a probability outside [0, 1], a
             capacity below 1, a negative ``queue_limit`` or a ``range_check`` that is
             not a bool.
@@ -184,6 +189,8 @@ class NetworkConfig:
         _int(self.capacity_bytes, f"{path}.capacity_bytes", 1, allow_none=True)
         _int(self.link_capacity_msgs, f"{path}.link_capacity_msgs", 1, allow_none=True)
         _int(self.queue_limit, f"{path}.queue_limit", 0)
+        _require(self.queue_order in QUEUE_ORDERS, f"{path}.queue_order",
+                 f"must be one of {', '.join(QUEUE_ORDERS)} (got {self.queue_order!r})")
         _require(isinstance(self.range_check, bool), f"{path}.range_check", "must be true or false")
 
 

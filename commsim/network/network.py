@@ -6,7 +6,8 @@ A message's path, in the order the checks are made:
    dead or blacked out, if the current topology has no link (``link(sender, receiver)``)
    or if the receiver is not strictly within the sender's radio range at the current
    positions. Refused messages are counted as dropped and ``send`` returns False.
-2. **Queue**: an accepted message waits in the sender's FIFO send queue.
+2. **Queue**: an accepted message waits in the sender's send queue: FIFO, or with the
+   messages to UAVs ahead of those to robots (``queue_order = "uavs_first"``).
 3. **Transmit** (``end_tick(t)``): each node transmits from the head of its queue up to its
    capacity (messages and bytes per tick, and messages per directed link per tick).
    What is left waits for the next tick; beyond ``queue_limit`` waiting messages the
@@ -78,6 +79,22 @@ class Message:
 
 def _always(sender: str, receiver: str) -> bool:
     return True
+
+
+def _uavs_first(queue: deque[Message]) -> deque[Message]:
+    """``queue`` with the messages to UAVs (``u<k>``) ahead of the others, each class in
+    its own order (``queue_order = "uavs_first"``).
+
+    Examples
+    --------
+    >>> q = deque([Message("u0", r, "drive", None, 16, 1) for r in ("r1", "u2", "r3", "u4")])
+    >>> [m.receiver for m in _uavs_first(q)]
+    ['u2', 'u4', 'r1', 'r3']
+    """
+    first = [m for m in queue if m.receiver[0] == "u"]
+    if not first or len(first) == len(queue):
+        return queue
+    return deque(chain(first, (m for m in queue if m.receiver[0] != "u")))
 
 
 def _link_key(a: str, b: str) -> tuple[str, str]:
@@ -455,8 +472,11 @@ class Network:
         if not self._queues:
             return
         limit = self._config.queue_limit
+        uavs_first = self._config.queue_order == "uavs_first"
         for node in list(self._queues):
             queue = self._queues[node]
+            if uavs_first:
+                queue = self._queues[node] = _uavs_first(queue)
             self._drain(node, queue, tick)
             for _ in range(len(queue) - limit):
                 self._drop(queue.pop(), "queue_overflow")  # drop-tail: the newest go
