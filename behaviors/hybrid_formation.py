@@ -476,14 +476,12 @@ class HybridFormation(Approach):
             sightings[node] = dict(zip(names[start:end], rows[start:end], strict=True))
             start = end
         self.sons.sense(tick, sightings)
-        if self.keep_hidden:  # each UAV's own step since its last frame, in its body frame
-            c, s = np.cos(u.yaw), np.sin(u.yaw)
-            fx = ((c * u.vel[:, 0] + s * u.vel[:, 1]) * DT).tolist()
-            fy = ((c * u.vel[:, 1] - s * u.vel[:, 0]) * DT).tolist()
-            self.sons.own_step = dict(zip(self.unodes, zip(fx, fy, strict=True), strict=True))
-        # what each UAV moved since its last frame: its last command, applied this tick
+        # what each UAV moved since its last frame: its last command, applied this tick (a
+        # body-frame velocity, world.move_uavs), so its own step in its body frame
         self.sons.moved = {node: (vx * DT, vy * DT)
                            for node, (vx, vy, _) in zip(self.unodes, u.vel.tolist(), strict=True)}
+        if self.keep_hidden:
+            self.sons.own_step = self.sons.moved
 
     @property
     def close_pair(self) -> bool:

@@ -6,6 +6,7 @@ swapping slots, and every need of a child UAV served at once (docs/model.md,
 import math
 
 import numpy as np
+import pytest
 
 from commsim import Scenario
 from commsim.behaviors.formation.brain import (
@@ -175,6 +176,28 @@ def test_a_uav_that_knows_its_step_shifts_a_hidden_robot_by_it_and_keeps_it_long
     assert s.hidden("u0", Child(ROBOT, lost=ticks, pose=(0.0, 0.4, 0.0)))
     s.own_step = {}
     assert not s.hidden("u0", Child(ROBOT, lost=ticks, pose=(0.0, 0.4, 0.0)))
+
+
+@pytest.mark.parametrize("yaw", [0.0, math.pi / 2, -2.0])
+def test_a_uavs_own_step_is_its_body_frame_motion_whatever_its_heading(yaw):
+    """The step a hidden robot is shifted by is what the UAV really moved, in the frame its
+    camera sees the robot in (UAV velocities are body-frame commands, world.move_uavs)."""
+    from commsim.physics.kinematics import DT
+    from commsim.physics.world import move_uavs
+    sim = Simulation(Scenario(approach="hybrid_formation", robots=32, obstacles=0, seed=1,
+                              field_width=8.0, field_height=8.0, max_ticks=1))
+    app, u = sim.approach, sim.world.uavs
+    assert app.keep_hidden
+    u.yaw[:] = yaw
+    u.vel[:] = (0.14, -0.05, 0.0)
+    app._sense(1)
+    before = u.pos.copy()
+    move_uavs(u.pos, u.yaw, u.vel, u.failed, DT)
+    dx, dy = (u.pos - before)[0]
+    c, s_ = math.cos(yaw), math.sin(yaw)
+    fx, fy = app.sons.own_step[app.unodes[0]]
+    assert math.isclose(fx, c * dx + s_ * dy, abs_tol=1e-12)
+    assert math.isclose(fy, -s_ * dx + c * dy, abs_tol=1e-12)
 
 
 def test_a_hidden_robot_a_child_uav_sees_is_placed_from_that_sighting():
