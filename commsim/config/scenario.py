@@ -139,7 +139,7 @@ class NetworkConfig:
     link_capacity_msgs: int | None = None
     """Per directed link capacity in messages per tick (None: unlimited)."""
     queue_limit: int = 1000
-    """Length of each node's bounded FIFO send queue; overflow is dropped."""
+    """Length of each node's bounded send queue (order: ``queue_order``); overflow is dropped."""
     queue_order: str = "fifo"
     """``fifo``: a send queue transmits in sending order. ``uavs_first``: the messages
     addressed to UAVs go ahead of those to ground robots (each class in its own sending
