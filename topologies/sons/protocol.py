@@ -26,6 +26,8 @@ Loss
 
 from __future__ import annotations
 
+import numpy as np
+
 from ..gene import ROBOT, UAV, Branch
 from .election import ElectionMixin
 from .links import LinksMixin
@@ -355,10 +357,14 @@ class SoNS(LinksMixin, ElectionMixin, PoseMixin, SlotsMixin, RebalanceMixin):
         points = [(ox, oy)] + [t for k, (kind, t) in self.slots(u).items()
                                if kind == UAV and k not in st.holder]
         points += self._need(u)  # where robots handed to it are driven
-        r2, seen = reach * reach, self.seen[u]
-        return [r for r in robots
-                if any((seen[r][0] - px) ** 2 + (seen[r][1] - py) ** 2 <= r2
-                       for px, py in points)]
+        if not robots:
+            return []
+        seen = self.seen[u]
+        xy = np.array([seen[r][:2] for r in robots])
+        p = np.array(points)
+        d2 = (xy[:, None, 0] - p[None, :, 0]) ** 2 + (xy[:, None, 1] - p[None, :, 1]) ** 2
+        near = (d2 <= reach * reach).any(axis=1).tolist()  # the plain loop's sums, as arrays
+        return [r for r, n in zip(robots, near, strict=True) if n]
 
     # ----------------------------------------------------------------- robot protocol
     def robot_step(self, r: str, inbox) -> None:
