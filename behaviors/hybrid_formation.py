@@ -58,6 +58,7 @@ from commsim.physics.world import UAVs
 from commsim.topologies.balanced import DEFAULT_BRANCHING, balanced_gene
 from commsim.topologies.caterpillar import caterpillar_gene, original_gene
 from commsim.topologies.gene import UAV
+from commsim.topologies.sons.pose import RECRUIT_MARGIN
 from commsim.topologies.sons.protocol import RECRUIT_BACKOFF, SoNS
 from commsim.topologies.sons.rebalance import HANDUP_WAIT
 
@@ -150,6 +151,11 @@ FIXED_END_STEP = 4101
 """The original stops after tick 5101, T = 4101, for 8 robots (reference 7.5)."""
 
 
+def _shrunk(hx: float, hy: float, disc: float, m: float) -> tuple[float, float, float]:
+    """A view (half extents and disc radius, m) less a margin ``m`` on every side."""
+    return max(hx - m, 0.0), max(hy - m, 0.0), max(disc - m, 0.0)
+
+
 @register
 class HybridFormation(Approach):
     """SoNS caterpillar tree of low UAVs, robots in a line abreast (reference 5.3)."""
@@ -199,6 +205,12 @@ class HybridFormation(Approach):
                                      "robot drops out of view; default: 0 on the study's "
                                      "4 m field, 0.25 on larger fields)", kind=float,
                                minimum=0.0),
+        "recruit_inside": Option(None, "a UAV recruits only robots it sees at least "
+                                       "RECRUIT_MARGIN (0.029 m) inside its view, so that "
+                                       "they are still in view at their first drive "
+                                       "(false: every robot it sees, as the original; "
+                                       "default: false on the study's 4 m field, true on "
+                                       "larger fields)", kind=bool, source="fix"),
         "assembly_wait": Option(None, "ticks the brain may wait after the initialisation "
                                       "until every slot of its tree is filled (0: it leaves "
                                       "at tick 1000, as the original's fixed initialisation; "
@@ -352,6 +364,9 @@ class HybridFormation(Approach):
         self.spare_margin = (SPARE_MARGIN if sim.scenario.field_width > STUDY_FIELD else 0.0) \
             if margin is None else margin
         """How far inside its view a UAV holds a spare (m; 0: where it was found)."""
+        self.recruit_inside = on_larger_fields(self.opts["recruit_inside"],
+                                               sim.scenario.field_width)
+        """Whether UAVs recruit only robots RECRUIT_MARGIN inside their view."""
         for a in range(self.m):
             self._set_views(a)
         wait = self.opts["assembly_wait"]
@@ -394,15 +409,17 @@ class HybridFormation(Approach):
         holds its spares, that less ``spare_margin``. Nothing before both are known (the
         cameras are set in :meth:`place`) or when neither option is on."""
         keep, margin = getattr(self, "keep_hidden", False), getattr(self, "spare_margin", 0.0)
-        if not keep and margin <= 0:
+        recruit = getattr(self, "recruit_inside", False)
+        if not keep and margin <= 0 and not recruit:
             return
         hx, hy, disc = self.cameras[a].footprint(float(self.sim.world.uavs.z[a]))
         node = self.unodes[a]
         if keep:
             self.sons.view[node] = (hx - TAG_MARGIN, hy - TAG_MARGIN, disc)
         if margin > 0:
-            m = TAG_MARGIN + margin
-            self.sons.hold_box[node] = (max(hx - m, 0.0), max(hy - m, 0.0), max(disc - m, 0.0))
+            self.sons.hold_box[node] = _shrunk(hx, hy, disc, TAG_MARGIN + margin)
+        if recruit:
+            self.sons.recruit_box[node] = _shrunk(hx, hy, disc, TAG_MARGIN + RECRUIT_MARGIN)
 
     def _follow_branch(self, a: int) -> None:
         """A UAV that holds a branch of the gene flies at that branch's altitude, the brain

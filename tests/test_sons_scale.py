@@ -17,12 +17,12 @@ from commsim.behaviors.formation.brain import (
 )
 from commsim.behaviors.formation.reflection import FormationBoundary
 from commsim.behaviors.formation.slots import detour
-from commsim.behaviors.hybrid_formation import SHORT_HOLD
+from commsim.behaviors.hybrid_formation import SHORT_HOLD, TAG_MARGIN
 from commsim.engine.simulation import Simulation
 from commsim.topologies.caterpillar import caterpillar_gene, line_gene
 from commsim.topologies.gene import ROBOT, UAV
 from commsim.topologies.sons.nodes import LOST_TICKS, Child
-from commsim.topologies.sons.pose import HIDDEN_DRIFT, ROBOT_DRIFT
+from commsim.topologies.sons.pose import HIDDEN_DRIFT, RECRUIT_MARGIN, ROBOT_DRIFT
 from commsim.topologies.sons.protocol import SoNS
 from commsim.topologies.sons.rebalance import HANDUP_REACH, HANDUP_WAIT
 from commsim.topologies.sons.slots import ASSEMBLED_REACH
@@ -198,6 +198,45 @@ def test_a_uavs_own_step_is_its_body_frame_motion_whatever_its_heading(yaw):
     fx, fy = app.sons.own_step[app.unodes[0]]
     assert math.isclose(fx, c * dx + s_ * dy, abs_tol=1e-12)
     assert math.isclose(fy, -s_ * dx + c * dy, abs_tol=1e-12)
+
+
+def _recruits(net):
+    return sorted(b for a, b, kind, _ in net.sent if kind == "recruit")
+
+
+def test_a_uav_with_a_recruit_box_recruits_only_robots_it_can_keep_in_view():
+    """A robot seen at the edge of the view is left alone (recruit_inside); one inside the
+    margin, and every robot for a UAV without a box, is recruited."""
+    view = (1.136, 0.846, 1.004)
+    sightings = {"r0": (0.0, 0.2, 0.0),                        # well inside
+                 "r1": (-(1.004 - RECRUIT_MARGIN / 2), 0.0, 0.0),  # on the rear rim
+                 "r2": (0.0, 0.846 - RECRUIT_MARGIN - 0.001, 0.0)}  # just inside the margin
+    for box, expected in [(None, ["r0", "r1", "r2"]),
+                          ((view[0] - RECRUIT_MARGIN, view[1] - RECRUIT_MARGIN,
+                            view[2] - RECRUIT_MARGIN), ["r0", "r2"])]:
+        net = FakeNet()
+        s = SoNS(net, ["u0"], ["r0", "r1", "r2"], line_gene(4))
+        if box is not None:
+            s.recruit_box["u0"] = box
+        s.sense(1, {"u0": sightings})
+        s.uav_step("u0", [])
+        assert _recruits(net) == expected
+
+
+def test_the_recruit_box_is_on_by_default_only_beyond_the_study_field():
+    big = Simulation(Scenario(approach="hybrid_formation", robots=32, obstacles=0, seed=1,
+                              field_width=8.0, field_height=8.0, max_ticks=1)).approach
+    assert big.recruit_inside and set(big.sons.recruit_box) == set(big.unodes)
+    hx, hy, disc = big.cameras[0].footprint(float(big.sim.world.uavs.z[0]))
+    bx, by, bdisc = big.sons.recruit_box[big.unodes[0]]
+    for whole, part in [(hx, bx), (hy, by), (disc, bdisc)]:  # less the tag's margin too
+        assert math.isclose(whole - part, TAG_MARGIN + RECRUIT_MARGIN)
+    study = Simulation(Scenario(approach="hybrid_formation", seed=1, max_ticks=1)).approach
+    assert not study.recruit_inside and not study.sons.recruit_box
+    off = Simulation(Scenario(approach="hybrid_formation", robots=32, obstacles=0, seed=1,
+                              field_width=8.0, field_height=8.0, max_ticks=1,
+                              options={"recruit_inside": False})).approach
+    assert not off.sons.recruit_box
 
 
 def test_a_hidden_robot_a_child_uav_sees_is_placed_from_that_sighting():

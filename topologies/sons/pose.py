@@ -9,9 +9,10 @@ from __future__ import annotations
 
 import math
 
-from .nodes import Child, Sighting
+from .nodes import LOST_TICKS, Child, Sighting
+from .slots import view_margin
 
-__all__ = ["HIDDEN_DRIFT", "ROBOT_DRIFT", "PoseMixin"]
+__all__ = ["HIDDEN_DRIFT", "RECRUIT_MARGIN", "ROBOT_DRIFT", "PoseMixin"]
 
 HIDDEN_DRIFT = (0.10 + 0.14) * 0.04
 """How far (m) an unseen robot can get across its parent's view in one tick: a robot's
@@ -21,6 +22,11 @@ ROBOT_DRIFT = 0.10 * 0.04
 """How far (m) an unseen robot can get from where it is estimated in one tick when its
 parent shifts the estimate by its own motion (:attr:`~.protocol.SoNS.own_step`): a
 robot's top speed over one 0.04 s tick."""
+RECRUIT_MARGIN = LOST_TICKS * HIDDEN_DRIFT
+"""How far inside its view (m) a UAV must see a robot to recruit it, where it recruits
+only robots it can keep (:attr:`~.protocol.SoNS.recruit_box`): how far the robot and the
+view's edge can move apart in the 3 ticks from the recruit to the robot's first drive
+(recruit, ack, drive), so that the robot is still in view when it is first driven."""
 
 
 class PoseMixin:
@@ -88,9 +94,7 @@ class PoseMixin:
         view = self.view.get(u)
         if view is None or not ch.lost:
             return False
-        hx, hy, disc = view
-        x, y = ch.pose[0], ch.pose[1]
-        margin = min(hx - abs(x), hy - abs(y), disc - math.hypot(x, y))
+        margin = view_margin(ch.pose[0], ch.pose[1], view)
         drift = ROBOT_DRIFT if u in self.own_step else HIDDEN_DRIFT
         return margin > ch.lost * drift
 

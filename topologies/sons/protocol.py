@@ -34,7 +34,7 @@ from .links import LinksMixin
 from .nodes import LOST_TICKS, Child, RobotNode, Sighting, UavNode
 from .pose import PoseMixin
 from .rebalance import RebalanceMixin
-from .slots import SlotsMixin
+from .slots import SlotsMixin, view_margin
 
 __all__ = ["BRAIN_REFRESH", "RECRUIT_BACKOFF", "SoNS"]
 
@@ -123,6 +123,12 @@ class SoNS(LinksMixin, ElectionMixin, PoseMixin, SlotsMixin, RebalanceMixin):
         """UAV -> half extents (body x, body y) and disc radius (m) of where it holds a
         spare robot child (:meth:`~.slots.SlotsMixin.target_of`); UAVs not listed hold a
         spare where they first found it spare."""
+        self.recruit_box: dict[str, tuple[float, float, float]] = {}
+        """UAV -> half extents (body x, body y) and disc radius (m) of where it recruits a
+        robot it sees (:data:`~.pose.RECRUIT_MARGIN` inside its view): one recruited at the
+        edge of its view can drop out of sight before its first drive, and then hears
+        nothing and falls back; UAVs not listed recruit every robot they see, as the
+        original does."""
         self.recruit_reach = dict(recruit_reach or {})
         """UAV -> how far (m) from its own place and its free UAV branches it recruits
         robots (UAVs not listed recruit every robot they see)."""
@@ -312,6 +318,10 @@ class SoNS(LinksMixin, ElectionMixin, PoseMixin, SlotsMixin, RebalanceMixin):
         if backed_up:  # each robot at most once per recruit_backoff ticks
             last = st.recruited
             targets = [r for r in targets if last.get(r, never) <= quiet]
+        box = self.recruit_box.get(u)
+        if box is not None and targets:  # only where it can keep them
+            seen = self.seen[u]
+            targets = [r for r in targets if view_margin(seen[r][0], seen[r][1], box) >= 0]
         reach = self.recruit_reach.get(u)
         if reach is not None and targets:
             incoming = st.incoming

@@ -14,7 +14,7 @@ from ..gene import ROBOT, UAV, Branch
 from .nodes import UavNode
 
 __all__ = ["ADOPT_REACH", "ASSEMBLED_REACH", "SWAP_CONTACT", "SWAP_GAIN", "SlotsMixin",
-           "inside_view"]
+           "inside_view", "view_margin"]
 
 ADOPT_REACH = 0.75
 """A parent adopts the robot slots of an empty UAV branch within this across-track reach
@@ -75,6 +75,35 @@ def inside_view(x: float, y: float,
     if r > disc:  # towards the centre: stays inside the rectangle
         x, y = x * disc / r, y * disc / r
     return x, y
+
+
+def view_margin(x: float, y: float, box: tuple[float, float, float]) -> float:
+    """How far body-frame point (x, y) lies inside a camera's view (m; negative outside).
+
+    The view is the rectangle cut by a disc of :func:`inside_view`; the margin is the
+    smallest of the distances to its two pairs of edges and to its disc.
+
+    Parameters
+    ----------
+    x, y : float
+        A point in the UAV's body frame (m).
+    box : tuple of float
+        Half extent along x, half extent along y and disc radius (m).
+
+    Returns
+    -------
+    float
+        The margin (m).
+
+    Examples
+    --------
+    >>> round(view_margin(0.2, 0.1, (0.9, 0.6, 0.75)), 3)
+    0.5
+    >>> round(view_margin(-0.8, 0.0, (0.9, 0.6, 0.75)), 3)
+    -0.05
+    """
+    hx, hy, disc = box
+    return min(hx - abs(x), hy - abs(y), disc - math.hypot(x, y))
 
 
 class SlotsMixin:
