@@ -205,12 +205,14 @@ class HybridFormation(Approach):
                                      "robot drops out of view; default: 0 on the study's "
                                      "4 m field, 0.25 on larger fields)", kind=float,
                                minimum=0.0),
-        "recruit_inside": Option(None, "a UAV recruits only robots it sees at least "
-                                       "RECRUIT_MARGIN (0.029 m) inside its view, so that "
-                                       "they are still in view at their first drive "
-                                       "(false: every robot it sees, as the original; "
-                                       "default: false on the study's 4 m field, true on "
-                                       "larger fields)", kind=bool, source="fix"),
+        "recruit_inside": Option(None, "a UAV takes a robot another UAV hands on to it "
+                                       "only once it sees it RECRUIT_MARGIN (0.029 m) "
+                                       "inside its view, so that it is still in view at "
+                                       "its first drive (the hand-off is announced, "
+                                       "'incoming'; false: wherever it sees it, as the "
+                                       "original; default: false on the study's 4 m "
+                                       "field, true on larger fields)", kind=bool,
+                                 source="fix"),
         "assembly_wait": Option(None, "ticks the brain may wait after the initialisation "
                                       "until every slot of its tree is filled (0: it leaves "
                                       "at tick 1000, as the original's fixed initialisation; "
@@ -366,7 +368,8 @@ class HybridFormation(Approach):
         """How far inside its view a UAV holds a spare (m; 0: where it was found)."""
         self.recruit_inside = on_larger_fields(self.opts["recruit_inside"],
                                                sim.scenario.field_width)
-        """Whether UAVs recruit only robots RECRUIT_MARGIN inside their view."""
+        """Whether UAVs take robots handed on to them only RECRUIT_MARGIN inside their
+        view."""
         for a in range(self.m):
             self._set_views(a)
         wait = self.opts["assembly_wait"]

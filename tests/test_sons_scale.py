@@ -204,23 +204,37 @@ def _recruits(net):
     return sorted(b for a, b, kind, _ in net.sent if kind == "recruit")
 
 
-def test_a_uav_with_a_recruit_box_recruits_only_robots_it_can_keep_in_view():
-    """A robot seen at the edge of the view is left alone (recruit_inside); one inside the
-    margin, and every robot for a UAV without a box, is recruited."""
+def test_a_uav_with_a_recruit_box_takes_a_robot_handed_on_only_inside_its_view():
+    """A robot handed on to the UAV and seen on the edge of its view is left to the UAV that
+    holds it (recruit_inside); one inside the margin is recruited, and so is a free robot
+    on the edge, and every robot for a UAV without a box."""
     view = (1.136, 0.846, 1.004)
-    sightings = {"r0": (0.0, 0.2, 0.0),                        # well inside
-                 "r1": (-(1.004 - RECRUIT_MARGIN / 2), 0.0, 0.0),  # on the rear rim
-                 "r2": (0.0, 0.846 - RECRUIT_MARGIN - 0.001, 0.0)}  # just inside the margin
-    for box, expected in [(None, ["r0", "r1", "r2"]),
-                          ((view[0] - RECRUIT_MARGIN, view[1] - RECRUIT_MARGIN,
-                            view[2] - RECRUIT_MARGIN), ["r0", "r2"])]:
+    rim = (-(1.004 - RECRUIT_MARGIN / 2), 0.0, 0.0)  # on the rear rim of the box
+    sightings = {"r0": (0.0, 0.2, 0.0),  # handed on, well inside
+                 "r1": rim,  # handed on, on the rim
+                 "r2": (0.0, 0.846 - RECRUIT_MARGIN - 0.001, 0.0),  # handed on, just inside
+                 "r3": rim}  # free, on the rim
+    box = (view[0] - RECRUIT_MARGIN, view[1] - RECRUIT_MARGIN, view[2] - RECRUIT_MARGIN)
+    for with_box, expected in [(False, ["r0", "r1", "r2", "r3"]), (True, ["r0", "r2", "r3"])]:
         net = FakeNet()
-        s = SoNS(net, ["u0"], ["r0", "r1", "r2"], line_gene(4))
-        if box is not None:
+        s = SoNS(net, ["u0"], ["r0", "r1", "r2", "r3"], line_gene(4))
+        if with_box:
             s.recruit_box["u0"] = box
+        s.uav["u0"].incoming.update({"r0", "r1", "r2"})
         s.sense(1, {"u0": sightings})
         s.uav_step("u0", [])
         assert _recruits(net) == expected
+
+
+def test_a_hand_off_is_announced_to_a_uav_with_a_recruit_box():
+    net = FakeNet()
+    s = SoNS(net, ["u0", "u1"], ["r0"], line_gene(8))
+    s._hand_on("u0", "r0", "u1")
+    assert ("u0", "u1", "incoming", "r0") not in net.sent  # no box, no reach: unannounced
+    s.recruit_box["u1"] = (1.0, 0.8, 0.9)
+    s._hand_on("u0", "r0", "u1")
+    assert ("u0", "r0", "assign", "u1") in net.sent
+    assert ("u0", "u1", "incoming", "r0") in net.sent
 
 
 def test_the_recruit_box_is_on_by_default_only_beyond_the_study_field():

@@ -23,10 +23,11 @@ ROBOT_DRIFT = 0.10 * 0.04
 parent shifts the estimate by its own motion (:attr:`~.protocol.SoNS.own_step`): a
 robot's top speed over one 0.04 s tick."""
 RECRUIT_MARGIN = LOST_TICKS * HIDDEN_DRIFT
-"""How far inside its view (m) a UAV must see a robot to recruit it, where it recruits
-only robots it can keep (:attr:`~.protocol.SoNS.recruit_box`): how far the robot and the
-view's edge can move apart in the 3 ticks from the recruit to the robot's first drive
-(recruit, ack, drive), so that the robot is still in view when it is first driven."""
+"""How far inside its view (m) a UAV must see a robot handed on to it to recruit it, where
+it takes such robots only where it can keep them (:attr:`~.protocol.SoNS.recruit_box`):
+how far the robot and the view's edge can move apart in the 3 ticks from the recruit to
+the robot's first drive (recruit, ack, drive), so that the robot is still in view when it
+is first driven."""
 
 
 class PoseMixin:

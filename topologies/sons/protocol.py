@@ -125,10 +125,11 @@ class SoNS(LinksMixin, ElectionMixin, PoseMixin, SlotsMixin, RebalanceMixin):
         spare where they first found it spare."""
         self.recruit_box: dict[str, tuple[float, float, float]] = {}
         """UAV -> half extents (body x, body y) and disc radius (m) of where it recruits a
-        robot it sees (:data:`~.pose.RECRUIT_MARGIN` inside its view): one recruited at the
-        edge of its view can drop out of sight before its first drive, and then hears
-        nothing and falls back; UAVs not listed recruit every robot they see, as the
-        original does."""
+        robot another UAV hands on to it (:data:`~.pose.RECRUIT_MARGIN` inside its view;
+        the other UAV announces it, "incoming"): one taken on the edge of its view can drop
+        out of sight before its first drive, and then hears nothing and falls back, while
+        the UAV that handed it on holds it until then. Free robots it recruits wherever it
+        sees them, as do UAVs not listed, as the original does."""
         self.recruit_reach = dict(recruit_reach or {})
         """UAV -> how far (m) from its own place and its free UAV branches it recruits
         robots (UAVs not listed recruit every robot they see)."""
@@ -319,9 +320,10 @@ class SoNS(LinksMixin, ElectionMixin, PoseMixin, SlotsMixin, RebalanceMixin):
             last = st.recruited
             targets = [r for r in targets if last.get(r, never) <= quiet]
         box = self.recruit_box.get(u)
-        if box is not None and targets:  # only where it can keep them
-            seen = self.seen[u]
-            targets = [r for r in targets if view_margin(seen[r][0], seen[r][1], box) >= 0]
+        if box is not None and st.incoming and targets:  # a robot handed on: where it can
+            seen, incoming = self.seen[u], st.incoming     # keep it (its UAV holds it)
+            targets = [r for r in targets
+                       if r not in incoming or view_margin(seen[r][0], seen[r][1], box) >= 0]
         reach = self.recruit_reach.get(u)
         if reach is not None and targets:
             incoming = st.incoming

@@ -5,7 +5,8 @@ robot sends it "assign" naming that child and drives it there; the robot then ac
 child's recruit and says "assign_bye" to its old parent. A parent short of robots asks a
 child UAV holding a spare to hand it up. A UAV that recruits only within a reach (a high
 UAV of the balanced tree) is told "incoming" when a robot is handed on to it, and recruits
-that robot wherever it sees it.
+that robot wherever it sees it; so is a UAV with a recruit box (fields larger than the
+study's), which recruits it only well inside its view.
 """
 
 from __future__ import annotations
@@ -129,16 +130,18 @@ class RebalanceMixin:
 
     def _hand_on(self, u: str, c: str, v: str) -> None:
         """``u`` hands its robot ``c`` on to UAV ``v``: "assign" to the robot, and
-        "incoming" to ``v`` if ``v`` recruits only within a reach.
+        "incoming" to ``v`` if ``v`` recruits only within a reach or only inside a
+        recruit box (:attr:`~.protocol.SoNS.recruit_box`).
 
-        Without the word, such a UAV recruits the robot only once it is within that reach
-        of the slot it is meant for, and the robot, driven there by ``u``, may leave
-        ``u``'s view first: a high UAV's need lies metres beyond the view of the brain
-        that drives the robot, a brain's need tens of metres beyond the child that hands
-        it up (new; a scaling choice, docs/model.md).
+        Without the word, a UAV with a reach recruits the robot only once it is within
+        that reach of the slot it is meant for, and the robot, driven there by ``u``, may
+        leave ``u``'s view first: a high UAV's need lies metres beyond the view of the
+        brain that drives the robot, a brain's need tens of metres beyond the child that
+        hands it up (new; a scaling choice, docs/model.md). A UAV with a recruit box
+        takes a robot so announced only well inside its view (new; docs/model.md).
         """
         self._send(u, c, "assign", v)
-        if self.sees_far(v):
+        if self.sees_far(v) or v in self.recruit_box:
             self._send(u, v, "incoming", c)
 
     def _ask_child(self, u: str, v: str, point: tuple[float, float]) -> None:
