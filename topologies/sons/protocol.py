@@ -364,13 +364,13 @@ class SoNS(LinksMixin, ElectionMixin, PoseMixin, SlotsMixin, RebalanceMixin):
         drive, and those where its missing children belong: their robots deny it, the
         children report for duty and fill its branches (new; a scaling choice).
         """
+        if not robots:  # nothing to test: the points (a pass over the slots) not needed
+            return []
         st = self.uav[u]
         ox, oy = st.origin
         points = [(ox, oy)] + [t for k, (kind, t) in self.slots(u).items()
                                if kind == UAV and k not in st.holder]
         points += self._need(u)  # where robots handed to it are driven
-        if not robots:
-            return []
         seen = self.seen[u]
         xy = np.array([seen[r][:2] for r in robots])
         p = np.array(points)
