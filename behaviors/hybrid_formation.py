@@ -61,6 +61,7 @@ from commsim.topologies.gene import UAV
 from commsim.topologies.sons.pose import RECRUIT_MARGIN
 from commsim.topologies.sons.protocol import RECRUIT_BACKOFF, SoNS
 from commsim.topologies.sons.rebalance import HANDUP_WAIT
+from commsim.topologies.sons.slots import inside_view
 
 from .boundary import reflect
 from .formation.altitude import (
@@ -213,6 +214,21 @@ class HybridFormation(Approach):
                                        "original; default: false on the study's 4 m "
                                        "field, true on larger fields)", kind=bool,
                                  source="fix"),
+        "detour_inside": Option(None, "the waypoint behind the line a UAV sends a robot to "
+                                      "lies inside its view (RECRUIT_MARGIN, 0.029 m, "
+                                      "less the tag's margin), where it still sees the "
+                                      "robot when it gets there (false: one pitch behind "
+                                      "the rearmost rank wherever that is; default: "
+                                      "false on the study's 4 m field, true on larger "
+                                      "fields)", kind=bool, source="fix"),
+        "parent_sightings": Option(None, "a UAV that keeps hidden robots (keep_hidden) places "
+                                         "a robot child it does not see from its parent's "
+                                         "sighting of it, which the parent sends down with "
+                                         "its drive, heading included, so that the robot is "
+                                         "not driven from a stale heading (false: from its "
+                                         "last sighting; default: false on the study's 4 m "
+                                         "field, true on larger fields)", kind=bool,
+                                   source="fix"),
         "assembly_wait": Option(None, "ticks the brain may wait after the initialisation "
                                       "until every slot of its tree is filled (0: it leaves "
                                       "at tick 1000, as the original's fixed initialisation; "
@@ -370,6 +386,16 @@ class HybridFormation(Approach):
                                                sim.scenario.field_width)
         """Whether UAVs take robots handed on to them only RECRUIT_MARGIN inside their
         view."""
+        self.detour_box: dict[int, tuple[float, float, float]] = {}
+        """UAV index -> where its detour waypoints lie (option ``detour_inside``; UAVs not
+        listed: wherever the rule puts them)."""
+        self.detour_inside = on_larger_fields(self.opts["detour_inside"],
+                                              sim.scenario.field_width)
+        """Whether a robot's detour behind the line runs inside its UAV's view."""
+        self.parent_sightings = self.keep_hidden and on_larger_fields(
+            self.opts["parent_sightings"], sim.scenario.field_width)
+        """Whether a parent sends its sightings down with its drive, and a child UAV places
+        a robot child it does not see from them."""
         for a in range(self.m):
             self._set_views(a)
         wait = self.opts["assembly_wait"]
@@ -414,7 +440,8 @@ class HybridFormation(Approach):
         (the cameras are set in :meth:`place`) or when none of the three is on."""
         keep, margin = getattr(self, "keep_hidden", False), getattr(self, "spare_margin", 0.0)
         recruit = getattr(self, "recruit_inside", False)
-        if not keep and margin <= 0 and not recruit:
+        inside = getattr(self, "detour_inside", False)
+        if not keep and margin <= 0 and not recruit and not inside:
             return
         hx, hy, disc = self.cameras[a].footprint(float(self.sim.world.uavs.z[a]))
         node = self.unodes[a]
@@ -424,6 +451,8 @@ class HybridFormation(Approach):
             self.sons.hold_box[node] = _shrunk(hx, hy, disc, TAG_MARGIN + margin)
         if recruit:
             self.sons.recruit_box[node] = _shrunk(hx, hy, disc, TAG_MARGIN + RECRUIT_MARGIN)
+        if inside:
+            self.detour_box[a] = _shrunk(hx, hy, disc, TAG_MARGIN + RECRUIT_MARGIN)
 
     def _follow_branch(self, a: int) -> None:
         """A UAV that holds a branch of the gene flies at that branch's altitude, the brain
@@ -532,6 +561,8 @@ class HybridFormation(Approach):
     def _uav(self, a: int, tick: int) -> None:
         node = self.unodes[a]
         inbox = self.sim.network.inbox(node)
+        if self.parent_sightings:
+            self._heard_above(node, inbox)
         self.sons.uav_step(node, inbox)
         st = self.sons.uav[node]
         if st.parent is None:
@@ -542,6 +573,19 @@ class HybridFormation(Approach):
             self._child_motion(a, st.parent, inbox)
         self.was_child[a] = st.parent is not None
         self._drive_children(a, tick)
+
+    def _heard_above(self, node: str, inbox) -> None:
+        """Give the SoNS what the parent of UAV ``node`` sent down with its drive this
+        tick: ``node``'s pose in the parent's frame and the parent's sightings (nothing
+        when no drive came)."""
+        above = self.sons.above
+        above.pop(node, None)
+        parent = self.sons.uav[node].parent
+        if parent is None:
+            return
+        for m in inbox:
+            if m.sender == parent and m.kind == "drive":
+                above[node] = m.payload[1], m.payload[3]
 
     # ------------------------------------------------------------------- UAV motion
     def _brain_motion(self, a: int, tick: int) -> None:
@@ -597,7 +641,7 @@ class HybridFormation(Approach):
             if m.sender != parent:
                 continue
             if m.kind == "drive":
-                vec, self.last_pose[a], self.last_snap[a] = m.payload
+                vec, self.last_pose[a], self.last_snap[a] = m.payload[:3]
             elif m.kind == "reverseMove":
                 self.direction[a] = -self.direction[a]
                 self.sent_reverse[a] += 1  # passed on to its own UAV children
@@ -654,12 +698,14 @@ class HybridFormation(Approach):
         robots, px, rel, slot = [], [], [], []
         crossing = []  # robots on their way across the line: not in a lane, no nudges
         uavs = ([], [], [])  # the UAV children's orders: sent first, in the drives' call
+        sent_down = seen if self.parent_sightings else None
+        box = self.detour_box.get(a)
         for c, ch in st.children.items():
             if ch.kind == UAV:
                 uto, ukind, upay = uavs
                 uto.append(c)
                 ukind.append("drive")
-                upay.append((self._uav_vector(a, node, c, ch), ch.pose, snap))
+                upay.append((self._uav_vector(a, node, c, ch), ch.pose, snap, sent_down))
                 if reverse:
                     uto.append(c)
                     ukind.append("reverseMove")
@@ -678,6 +724,8 @@ class HybridFormation(Approach):
                 t = target_of(node, c)
             if t is not None and abs(t[1] - by) > SLOT_SPACING:  # pass behind the line
                 t = detour((bx, by), t, *self._ranks_x(table), direction)
+                if box is not None:  # where the UAV still sees the robot when it is there
+                    t = inside_view(t[0], t[1], box)
                 crossing.append(len(robots))
             robots.append(c)
             px.append((bx / mpp, by / mpp))

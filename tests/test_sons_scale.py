@@ -25,7 +25,7 @@ from commsim.topologies.sons.nodes import LOST_TICKS, Child
 from commsim.topologies.sons.pose import HIDDEN_DRIFT, RECRUIT_MARGIN, ROBOT_DRIFT
 from commsim.topologies.sons.protocol import SoNS
 from commsim.topologies.sons.rebalance import HANDUP_REACH, HANDUP_WAIT
-from commsim.topologies.sons.slots import ASSEMBLED_REACH
+from commsim.topologies.sons.slots import ASSEMBLED_REACH, view_margin
 
 
 class FakeNet:
@@ -268,6 +268,72 @@ def test_a_hidden_robot_a_child_uav_sees_is_placed_from_that_sighting():
     assert other.pose == (0.3, -0.4, 0.0) and other.lost == 4
 
 
+
+def test_a_hidden_robot_the_parent_sees_is_placed_from_the_parents_sighting():
+    """The inverse of the child UAV case: u1 lies at (0, -0.75) in its parent's frame, a
+    quarter turn left, so the parent's (-0.05, -0.65) is (0.1, 0.05) in u1's frame, and the
+    robot's heading is the parent's less that quarter turn; then u1's own step since."""
+    s = SoNS(FakeNet(), ["u0", "u1"], ["r0", "r1"], line_gene(8))
+    s.own_step = {"u1": (0.004, 0.0)}
+    s.above["u1"] = ((0.0, -0.75, math.pi / 2), {"r0": (-0.05, -0.65, math.pi / 2 + 0.25)})
+    ch = Child(ROBOT, lost=4, pose=(0.3, -0.4, 0.0))
+    s._locate_above("u1", ch, "r0")
+    assert np.allclose(ch.pose, (0.1 - 0.004, 0.05, 0.25))
+    assert ch.lost == 1
+    other = Child(ROBOT, lost=4, pose=(0.3, -0.4, 0.0))
+    s._locate_above("u1", other, "r1")  # the parent does not see it: left as it was
+    assert other.pose == (0.3, -0.4, 0.0) and other.lost == 4
+    s._locate_above("u0", other, "r0")  # nothing came from above
+    assert other.lost == 4
+
+
+def test_a_robot_on_the_rim_the_parent_sees_is_kept_from_the_parents_sighting():
+    net = FakeNet()
+    s = SoNS(net, ["u0", "u1"], ["r0"], line_gene(8))
+    s.view["u1"] = (0.4, 0.3, 0.45)
+    s.own_step = {"u1": (0.0, 0.0)}
+    s.uav["u1"].parent = "u0"
+    holding(s, "u1", {"r0": (None, (-0.39, 0.0, 0.0))})  # on its rear rim: soon given up
+    for tick in range(1, 2 * LOST_TICKS):
+        s.above["u1"] = ((0.5, 0.0, 0.0), {"r0": (0.5, 0.1, 0.3)})  # the parent sees it
+        s.sense(tick, {"u1": {}})
+        s.uav_step("u1", [])
+        ch = s.uav["u1"].children["r0"]
+        assert ch.lost == 1 and np.allclose(ch.pose, (0.0, 0.1, 0.3))
+    s.above.clear()  # nothing from above: unseen ticks count on from the parent's sighting
+    for tick in range(2 * LOST_TICKS, 3 * LOST_TICKS):
+        s.sense(tick, {"u1": {}})
+        s.uav_step("u1", [])
+    ch = s.uav["u1"].children["r0"]
+    assert ch.lost == 1 + LOST_TICKS and ch.pose == (0.0, 0.1, 0.3)
+
+
+def test_a_child_uav_hears_its_parents_sightings_with_its_drive():
+    """Beyond the study's field the drive a parent sends a child UAV carries the parent's
+    sightings of that tick, and the child reads them before its own step; a tick without
+    a drive from the parent leaves it nothing; on the study's field nothing is sent."""
+    from commsim.network.network import Message
+    sim = Simulation(Scenario(approach="hybrid_formation", robots=32, obstacles=0, seed=1,
+                              field_width=8.0, field_height=8.0, max_ticks=1050))
+    sim.run()
+    app, sons = sim.approach, sim.approach.sons
+    assert app.parent_sightings
+    children = [u for u, st in sons.uav.items() if st.parent is not None]
+    assert children and all(u in sons.above for u in children)
+    for u in children:  # sent last tick, so the parent's frame before this one
+        assert sons.above[u][1] is sons.prev_seen[sons.uav[u].parent]
+    u = children[0]
+    parent = sons.uav[u].parent
+    drive = Message(parent, u, "drive", ((0.0, 0.0), (0.1, 0.2, 0.3), None, {"r5": (0, 0, 0)}),
+                    16, 1)
+    app._heard_above(u, [Message("u9", u, "drive", drive.payload, 16, 1), drive])
+    assert sons.above[u] == ((0.1, 0.2, 0.3), {"r5": (0, 0, 0)})
+    app._heard_above(u, [Message("u9", u, "drive", drive.payload, 16, 1)])
+    assert u not in sons.above
+    study = Simulation(Scenario(approach="hybrid_formation", seed=1, max_ticks=1)).approach
+    assert not study.parent_sightings
+
+
 def _handed_up(handup_wait):
     """u1 (child of u0) holds r0, handed up to u0 and sitting at the point u0 asked for."""
     net = FakeNet()
@@ -441,3 +507,78 @@ def test_a_full_tree_leaves_the_start_at_once():
     sweep = CountingSweep()
     app._hold_start(0, sweep, app.warmup_ticks)
     assert sweep.held == [] and app.left_at == app.warmup_ticks
+
+
+def _detour_waypoint(inside):
+    """The point UAV u0 drives a robot to when that robot is far along the line from its
+    slot and the rearmost rank lies 0.9 m behind the UAV (so that the waypoint one pitch
+    behind it lies outside the view)."""
+    sim = Simulation(Scenario(approach="hybrid_formation", robots=32, obstacles=0, seed=1,
+                              field_width=8.0, field_height=8.0, max_ticks=1,
+                              options={"detour_inside": inside}))
+    sim.run()
+    app = sim.approach
+    node, sons = app.unodes[0], app.sons
+    st = sons.uav[node]
+    key, (_, (sx, sy)) = max(((k, v) for k, v in sons.slots(node).items() if v[0] == ROBOT),
+                             key=lambda kv: abs(kv[1][1][1]))
+    st.children.clear()
+    st.holder.clear()
+    holding(sons, node, {"r0": (key, (sx, -sy, 0.0))})
+    sons.seen[node] = {"r0": (sx, -sy, 0.0)}
+    app._ranks_x = lambda table: (-0.9, 0.0)
+    got = []
+    driver = app.driver_of[0]
+    real = driver.drive_lists
+
+    def spy(px, rel, slot, direction, nudges):
+        got.extend(slot)
+        return real(px, rel, slot, direction, nudges)
+
+    driver.drive_lists = spy
+    app._drive_children(0, 2)
+    mpp = app.mpp_of[0]
+    hx, hy, disc = app.cameras[0].footprint(float(sim.world.uavs.z[0]))
+    return (got[0][0] * mpp, got[0][1] * mpp), sy, (hx, hy, disc)
+
+
+def test_a_detour_behind_the_line_runs_inside_the_view_beyond_the_study_field():
+    (x, y), sy, (hx, hy, disc) = _detour_waypoint(None)
+    box = (hx - TAG_MARGIN - RECRUIT_MARGIN, hy - TAG_MARGIN - RECRUIT_MARGIN,
+           disc - TAG_MARGIN - RECRUIT_MARGIN)
+    assert abs(view_margin(x, y, box)) < 1e-9  # moved onto the edge of the box
+    (x, y), _, _ = _detour_waypoint(False)
+    assert math.isclose(x, -0.9 - 0.25) and math.isclose(y, sy)  # one pitch behind the rank
+    assert view_margin(x, y, (hx, hy, disc)) < 0  # outside the view
+
+
+def _acked(frames, view):
+    """UAV u0 hears r0's ack after the sightings ``frames`` (oldest first)."""
+    from commsim.network.network import Message
+    net = FakeNet()
+    s = SoNS(net, ["u0"], ["r0"], line_gene(4))
+    if view:
+        s.view["u0"] = (1.136, 0.846, 1.004)
+    for tick, frame in enumerate(frames, 1):
+        s.sense(tick, {"u0": frame})
+    s._read("u0", [Message("r0", "u0", "ack", None, 16, len(frames))])
+    return s, net
+
+
+def test_a_robot_that_acks_is_placed_where_the_uav_last_saw_it():
+    seen = {"r0": (-0.9, 0.5, 0.2)}
+    for frames, lost in [([{}, {}, seen], 0), ([{}, seen, {}], 0), ([seen, {}, {}], 1)]:
+        s, net = _acked(frames, view=True)
+        ch = s.uav["u0"].children["r0"]
+        assert ch.pose == seen["r0"] and ch.lost == lost
+        assert ("u0", "r0", "brain", s.uav["u0"].brain) in net.sent
+
+
+def test_a_robot_that_acks_unseen_is_given_up_by_a_uav_that_keeps_hidden_robots():
+    s, net = _acked([{"r0": (0.0, 0.1, 0.0)}, {}, {}, {}], view=True)
+    assert "r0" not in s.uav["u0"].children
+    assert net.sent == [("u0", "r0", "lost_dismiss", None)]
+    # without a view it is taken at the UAV's own place, as the original does
+    s, net = _acked([{"r0": (0.0, 0.1, 0.0)}, {}, {}, {}], view=False)
+    assert s.uav["u0"].children["r0"].pose == (0.0, 0.0, 0.0)
+

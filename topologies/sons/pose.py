@@ -114,7 +114,7 @@ class PoseMixin:
         sighting, heading included. It then counts as unseen for one tick only, so that it
         is kept while inside the parent's view (:meth:`hidden`) and driven from where it
         is, not from a stale sighting (a robot driven with a stale heading turns on the
-        spot). Nothing changes if no child UAV reports it."""
+        spot). Nothing changes if no child UAV reports it; returns whether one did."""
         for v, rep in reports.items():
             vch = st.children.get(v)
             if vch is None or vch.lost or c not in rep[0]:
@@ -122,7 +122,25 @@ class PoseMixin:
             bx, by, yaw = rep[0][c]
             x, y = self._in_frame(vch, (bx, by))
             ch.pose, ch.lost = (x, y, vch.pose[2] + yaw), 1
+            return True
+        return False
+
+    def _locate_above(self, u: str, ch: Child, c: str) -> None:
+        """Place robot child ``c`` (record ``ch``), which ``u`` does not see, from its
+        parent's sighting of it, sent down this tick with ``u``'s pose in the parent's
+        frame (:attr:`~.protocol.SoNS.above`; both of the parent's last frame): the
+        sighting taken into ``u``'s frame of then, heading included, and shifted by
+        ``u``'s own step since. It then counts as unseen for one tick only, as in
+        :meth:`_locate_below`. Nothing changes if the parent did not see it."""
+        above = self.above.get(u)
+        if above is None or c not in above[1]:
             return
+        (x, y, phi), (px, py, pyaw) = above[0], above[1][c]
+        cp, sp = math.cos(phi), math.sin(phi)
+        dx, dy = px - x, py - y
+        bx, by = cp * dx + sp * dy, -sp * dx + cp * dy
+        step = self.own_step.get(u, (0.0, 0.0))
+        ch.pose, ch.lost = (bx - step[0], by - step[1], pyaw - phi), 1
 
     @staticmethod
     def _in_frame(ch: Child, point: tuple[float, float]) -> tuple[float, float]:

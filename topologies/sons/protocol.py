@@ -114,6 +114,11 @@ class SoNS(LinksMixin, ElectionMixin, PoseMixin, SlotsMixin, RebalanceMixin):
         self.own_step: dict[str, tuple[float, float]] = {}
         """UAV -> its own body-frame displacement between its last two camera frames, for
         UAVs that keep hidden robots (set by the controller each tick; empty: unknown)."""
+        self.above: dict[str, tuple[tuple[float, float, float], dict[str, Sighting]]] = {}
+        """UAV -> its pose in its parent's body frame and the parent's sightings, as the
+        parent sent them down this tick (set by the controller; absent: nothing came). A
+        UAV places a robot child it does not see from them
+        (:meth:`~.pose.PoseMixin._locate_above`)."""
         self.view: dict[str, tuple[float, float, float]] = {}
         """UAV -> half extents (body x, body y) and disc radius (m) of where it sees a tag:
         such a UAV keeps an unseen robot child that cannot have left its view
@@ -140,6 +145,9 @@ class SoNS(LinksMixin, ElectionMixin, PoseMixin, SlotsMixin, RebalanceMixin):
         self.dead: set[str] = set()
         self.seen: dict[str, dict[str, Sighting]] = {u: {} for u in uavs}
         self.prev_seen: dict[str, dict[str, Sighting]] = {u: {} for u in uavs}
+        self.older_seen: dict[str, dict[str, Sighting]] = {u: {} for u in uavs}
+        """The sightings of the frame before :attr:`prev_seen`: a robot's ack answers a
+        recruit sent two frames back (:meth:`_new_robot_child`)."""
         self.brain_changes: list[tuple[int, str, str]] = []
         """(tick, old brain, new brain) for every election after a brain loss."""
         self.tick = 0
@@ -165,7 +173,7 @@ class SoNS(LinksMixin, ElectionMixin, PoseMixin, SlotsMixin, RebalanceMixin):
             saw nothing; a failed UAV sees nothing whatever is given.
         """
         self.tick = tick
-        self.prev_seen = self.seen
+        self.older_seen, self.prev_seen = self.prev_seen, self.seen
         self.seen = {u: {} if u in self.dead else sightings.get(u, {}) for u in self.uav}
 
     def _send(self, a: str, b: str, kind: str, payload=None) -> None:
@@ -236,8 +244,9 @@ class SoNS(LinksMixin, ElectionMixin, PoseMixin, SlotsMixin, RebalanceMixin):
             if k == "ack":
                 st.incoming.discard(m.sender)
                 if m.sender not in st.children and m.sender != st.parent:
-                    st.children[m.sender] = Child(UAV if m.sender[0] == "u" else ROBOT)
-                    if m.sender[0] == "r":
+                    if m.sender[0] == "u":
+                        st.children[m.sender] = Child(UAV)
+                    elif self._new_robot_child(u, st, m.sender):
                         self._send(u, m.sender, "brain", st.brain)
             elif k == "deny":
                 denies.append(m)
@@ -269,6 +278,29 @@ class SoNS(LinksMixin, ElectionMixin, PoseMixin, SlotsMixin, RebalanceMixin):
                 st.kin.pop(m.payload, None)  # its last deny is out of date
         return heard, denies, recruits, reports
 
+    def _new_robot_child(self, u: str, st: UavNode, r: str) -> bool:
+        """Take robot ``r``, which acked ``u``'s recruit, as a child; return whether it was
+        taken.
+
+        A UAV that keeps hidden robots (one with a :attr:`view`) starts the record from
+        its latest sighting of the robot (this frame's, or one of the two before, from
+        which the recruit the ack answers was sent), as unseen since then; it gives up a
+        robot it saw in none of them at once ("lost_dismiss"), as it would after
+        ``LOST_TICKS`` unseen ticks. Other UAVs start every record at their own place,
+        unseen, as the original does: the camera sets it, or the robot is dismissed after
+        ``LOST_TICKS`` unseen ticks, undriven.
+        """
+        if u not in self.view:
+            st.children[r] = Child(ROBOT)
+            return True
+        for lost, frame in enumerate((self.seen[u], self.prev_seen[u], self.older_seen[u])):
+            pose = frame.get(r)
+            if pose is not None:  # _track_children counts this tick as unseen if it is
+                st.children[r] = Child(ROBOT, lost=max(lost - 1, 0), pose=pose)
+                return True
+        self._send(u, r, "lost_dismiss")
+        return False
+
     def _report(self, u: str) -> tuple:
         """reportForDuty payload: sightings, unfilled robot slots of the sub-tree (own
         first), spare robots, how many of those slots are its own, and whether its whole
@@ -296,7 +328,8 @@ class SoNS(LinksMixin, ElectionMixin, PoseMixin, SlotsMixin, RebalanceMixin):
                     ch.lost += 1
                     if self.own_step:
                         self._dead_reckon(u, ch)
-                        self._locate_below(st, ch, c, reports)
+                        if not self._locate_below(st, ch, c, reports) and self.above:
+                            self._locate_above(u, ch, c)
             else:
                 rep = reports.get(c)
                 pose = self._relative_pose(u, rep[0]) if rep is not None else None
