@@ -196,7 +196,10 @@ class HybridFormation(Approach):
         "keep_hidden": Option(None, "a UAV keeps an unseen robot child that cannot have left "
                                     "its view (an obstacle hides its tag) and drives it from "
                                     "its last sighting shifted by the UAV's own motion, or "
-                                    "from a child UAV's sighting (false: dismissed after 3 "
+                                    "from a child UAV's sighting; a robot that acks its "
+                                    "recruit starts from the UAV's last sighting of it, "
+                                    "or is given up when it saw it in none of its last 3 "
+                                    "frames (false: dismissed after 3 "
                                     "unseen ticks, as the original; default: false on the "
                                     "study's 4 m field, true on larger fields)", kind=bool,
                               source="fix"),
