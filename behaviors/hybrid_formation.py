@@ -438,9 +438,10 @@ class HybridFormation(Approach):
     def _set_views(self, a: int) -> None:
         """Tell the SoNS what UAV ``a``'s footprint means to it: where it sees a whole tag,
         so that it keeps robot children hidden inside it (``keep_hidden``), and where it
-        holds its spares, that less ``spare_margin``, and where it takes a robot handed on
-        to it (``recruit_inside``). Nothing before the options and the cameras are known
-        (the cameras are set in :meth:`place`) or when none of the three is on."""
+        holds its spares, that less ``spare_margin``, where it takes a robot handed on to
+        it (``recruit_inside``), and, for the controller itself, where its detours lie
+        (``detour_inside``). Nothing before the options and the cameras are known (the
+        cameras are set in :meth:`place`) or when none of the four is on."""
         keep, margin = getattr(self, "keep_hidden", False), getattr(self, "spare_margin", 0.0)
         recruit = getattr(self, "recruit_inside", False)
         inside = getattr(self, "detour_inside", False)
