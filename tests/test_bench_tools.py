@@ -26,7 +26,7 @@ def test_profile_tick_runs_and_accounts_for_the_tick(approach):
 
 def test_the_start_probe_samples_the_wait_until_the_line_leaves():
     out = subprocess.run([sys.executable, str(BENCH / "formation_start.py"), "--robots", "32",
-                          "--seed", "2", "--shape", "tree", "--every", "250"],
+                          "--seed", "3", "--shape", "tree", "--every", "250"],
                          capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr[-2000:]
     rows = [json.loads(line) for line in out.stdout.splitlines()]
