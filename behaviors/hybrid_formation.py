@@ -453,10 +453,11 @@ class HybridFormation(Approach):
             self.sons.view[node] = (hx - TAG_MARGIN, hy - TAG_MARGIN, disc)
         if margin > 0:
             self.sons.hold_box[node] = _shrunk(hx, hy, disc, TAG_MARGIN + margin)
+        keep_box = _shrunk(hx, hy, disc, TAG_MARGIN + RECRUIT_MARGIN)  # where it keeps robots
         if recruit:
-            self.sons.recruit_box[node] = _shrunk(hx, hy, disc, TAG_MARGIN + RECRUIT_MARGIN)
+            self.sons.recruit_box[node] = keep_box
         if inside:
-            self.detour_box[a] = _shrunk(hx, hy, disc, TAG_MARGIN + RECRUIT_MARGIN)
+            self.detour_box[a] = keep_box
 
     def _follow_branch(self, a: int) -> None:
         """A UAV that holds a branch of the gene flies at that branch's altitude, the brain
